@@ -518,6 +518,23 @@ impl Walker<'_> {
                     _ => self.type_problem(item, f, path, span),
                 }
             }
+            Kind::NumberList(r) => {
+                let nums: Option<Vec<f64>> = item.as_array().and_then(|a| {
+                    a.iter()
+                        .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                        .collect()
+                });
+                match nums {
+                    Some(v) => {
+                        if !v.iter().all(|&x| r.allows(x)) {
+                            let w = self.written(item);
+                            let allowed = format!("numbers, each {}", r.describe());
+                            self.problem(span, path, w, out_of_range(f.unit, allowed));
+                        }
+                    }
+                    None => self.type_problem(item, f, path, span),
+                }
+            }
             Kind::Integer3 { min } => {
                 let ints: Option<Vec<i64>> = item
                     .as_array()

@@ -163,6 +163,9 @@ pub enum State {
     Grains(Box<SystemSnapshot>),
     /// A coupled run.
     Coupled(Box<CoupledSnapshot>),
+    /// A shaking run: the coupled model and the soil job's measurement state (opaque bytes
+    /// encoded by `crate::run_shaking`).
+    Shaking(Box<CoupledSnapshot>, Vec<u8>),
 }
 
 impl State {
@@ -172,6 +175,7 @@ impl State {
             State::Fluid(_) => 1,
             State::Grains(_) => 2,
             State::Coupled(_) => 3,
+            State::Shaking(..) => 4,
         }
     }
 
@@ -185,7 +189,8 @@ fn kind_name(tag: u8) -> &'static str {
     match tag {
         1 => "fluid",
         2 => "grains",
-        _ => "coupled",
+        3 => "coupled",
+        _ => "shaking",
     }
 }
 
@@ -231,6 +236,14 @@ impl Checkpoint {
         match self.state {
             State::Coupled(s) => Ok(*s),
             other => Err(wrong_kind(path, &other, "coupled")),
+        }
+    }
+
+    /// The shaking-run state, or [`CheckpointError::WrongKind`].
+    pub fn into_shaking(self, path: &Path) -> Result<(CoupledSnapshot, Vec<u8>), CheckpointError> {
+        match self.state {
+            State::Shaking(s, job) => Ok((*s, job)),
+            other => Err(wrong_kind(path, &other, "shaking")),
         }
     }
 }
@@ -380,19 +393,26 @@ fn encode_state<W: Write>(e: &mut Enc<W>, s: &State) -> std::io::Result<()> {
             e.f64(f.initial_mass)
         }
         State::Grains(g) => enc_system(e, g),
-        State::Coupled(c) => {
-            enc_lattice(e, &c.lattice)?;
-            enc_system(e, &c.grains)?;
-            enc_exchange(e, &c.coupling)?;
-            e.u64(c.sub_steps)?;
-            e.len_of(c.loads.len())?;
-            for l in &c.loads {
-                e.vec3(l.force_n)?;
-                e.vec3(l.torque_n_m)?;
-            }
-            e.f64(c.initial_mass)
+        State::Coupled(c) => enc_coupled(e, c),
+        State::Shaking(c, job) => {
+            enc_coupled(e, c)?;
+            e.len_of(job.len())?;
+            e.bytes(job)
         }
     }
+}
+
+fn enc_coupled<W: Write>(e: &mut Enc<W>, c: &CoupledSnapshot) -> std::io::Result<()> {
+    enc_lattice(e, &c.lattice)?;
+    enc_system(e, &c.grains)?;
+    enc_exchange(e, &c.coupling)?;
+    e.u64(c.sub_steps)?;
+    e.len_of(c.loads.len())?;
+    for l in &c.loads {
+        e.vec3(l.force_n)?;
+        e.vec3(l.torque_n_m)?;
+    }
+    e.f64(c.initial_mass)
 }
 
 fn enc_lattice<W: Write>(e: &mut Enc<W>, l: &LatticeSnapshot<f64>) -> std::io::Result<()> {
@@ -828,7 +848,7 @@ fn decode<R: Read>(src: R, total: u64, path: &Path) -> Res<Checkpoint> {
     }
     let qs_version = d.utf8(vlen as usize, "the quicksand version")?;
     let tag = d.u8()?;
-    if !(1..=3).contains(&tag) {
+    if !(1..=4).contains(&tag) {
         return Err(d.corrupt(format!("unknown kind of state {tag}")));
     }
     let slen = d.len(1, "scenario")?;
@@ -855,25 +875,13 @@ fn decode<R: Read>(src: R, total: u64, path: &Path) -> Res<Checkpoint> {
             initial_mass: d.f64()?,
         })),
         2 => State::Grains(Box::new(dec_system(&mut d)?)),
+        3 => State::Coupled(Box::new(dec_coupled(&mut d)?)),
         _ => {
-            let lattice = dec_lattice(&mut d)?;
-            let grains = dec_system(&mut d)?;
-            let coupling = dec_exchange(&mut d)?;
-            let sub_steps = d.u64()?;
-            let loads = d.vec(48, "hydrodynamic loads", |d| {
-                Ok(HydroLoad {
-                    force_n: d.vec3()?,
-                    torque_n_m: d.vec3()?,
-                })
-            })?;
-            State::Coupled(Box::new(CoupledSnapshot {
-                lattice,
-                grains,
-                coupling,
-                sub_steps,
-                loads,
-                initial_mass: d.f64()?,
-            }))
+            let c = dec_coupled(&mut d)?;
+            let n = d.len(1, "shaking job state")?;
+            let mut job = vec![0u8; n];
+            d.fill(&mut job)?;
+            State::Shaking(Box::new(c), job)
         }
     };
     if d.left != 0 {
@@ -1097,6 +1105,27 @@ fn dec_system<R: Read>(d: &mut Dec<'_, R>) -> Res<SystemSnapshot> {
         time_s: d.f64()?,
         steps: d.u64()?,
         forces_valid: d.bool()?,
+    })
+}
+
+fn dec_coupled<R: Read>(d: &mut Dec<'_, R>) -> Res<CoupledSnapshot> {
+    let lattice = dec_lattice(d)?;
+    let grains = dec_system(d)?;
+    let coupling = dec_exchange(d)?;
+    let sub_steps = d.u64()?;
+    let loads = d.vec(48, "hydrodynamic loads", |d| {
+        Ok(HydroLoad {
+            force_n: d.vec3()?,
+            torque_n_m: d.vec3()?,
+        })
+    })?;
+    Ok(CoupledSnapshot {
+        lattice,
+        grains,
+        coupling,
+        sub_steps,
+        loads,
+        initial_mass: d.f64()?,
     })
 }
 

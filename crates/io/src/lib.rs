@@ -10,9 +10,11 @@ pub mod error;
 pub mod grain_file;
 pub mod run;
 pub mod run_coupled;
+pub mod run_shaking;
 pub mod scenario;
 pub mod schema;
 pub mod series;
+pub mod shaking_scenario;
 pub mod vtk;
 pub mod vtk_particles;
 

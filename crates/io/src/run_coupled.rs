@@ -63,6 +63,9 @@ pub struct CoupledReport {
     pub wall_s: f64,
     /// Million lattice-cell updates per second, counting all cells.
     pub mlups: f64,
+    /// Per-run values of a shaking run (`[shaking]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shaking: Option<quicksand_soil::layers::ShakingSummary>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
@@ -115,25 +118,67 @@ pub fn run_coupled_with(
     // The resolved scenario names the grain file by its absolute path, so that it can be run
     // again, or resumed, from the output folder.
     let mut scenario = scenario.clone();
+    let mut files = Vec::new();
+    let deposition = match (&scenario.deposit, control.resume) {
+        (Some(_), false) => Some(crate::run_shaking::prepare_deposit(
+            &mut scenario,
+            origin,
+            out,
+            &mut files,
+        )?),
+        (Some(_), true) => {
+            crate::run_shaking::use_prepared_deposit(&mut scenario, origin, out, &mut files)?;
+            None
+        }
+        (None, _) => None,
+    };
     if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
         let p = base_dir.join(&*file);
         *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+    }
+    if let Some(sh) = scenario.shaking.as_mut() {
+        if let crate::shaking_scenario::ExcitationSpec::Record { file, .. } = &mut sh.excitation {
+            let p = base_dir.join(&*file);
+            *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        }
     }
     let scenario = &scenario;
     let built = scenario.build_coupled(origin, base_dir)?;
     let mut model = built.model;
     let units = built.derived.units;
-    let mut files = Vec::new();
+    // A resumed run lists the deposition its first part did.
+    let deposition = match deposition {
+        Some(r) => Some(serde_json::to_value(r).expect("plain data serialises")),
+        None => std::fs::read(out.join("deposit.json"))
+            .ok()
+            .filter(|_| control.resume)
+            .and_then(|b| serde_json::from_slice(&b).ok()),
+    };
+    let mut job = match &scenario.shaking {
+        Some(_) => Some(crate::run_shaking::ShakingRun::new(
+            scenario, origin, base_dir, &model, deposition,
+        )?),
+        None => None,
+    };
     let resolved = toml::to_string_pretty(scenario).map_err(|e| IoError::Scenario {
         path: origin.to_string(),
         message: e.to_string(),
     })?;
+    // Of the model as built, so that a resumed run writes the same derived.json.
+    let fluid_cells = model.lattice().fluid_cells();
     let start = if control.resume {
         let latest = read_latest(out, Some(&resolved))?;
         if let Some(e) = &latest.skipped {
             tracing::warn!("{e}; resuming from {}", latest.path.display());
         }
-        let snap = latest.checkpoint.into_coupled(&latest.path)?;
+        let snap = match job.as_mut() {
+            Some(j) => {
+                let (snap, state) = latest.checkpoint.into_shaking(&latest.path)?;
+                j.restore_state(&state, &latest.path)?;
+                snap
+            }
+            None => latest.checkpoint.into_coupled(&latest.path)?,
+        };
         model
             .restore(&snap)
             .map_err(|e| CheckpointError::Mismatch {
@@ -155,7 +200,7 @@ pub fn run_coupled_with(
     let derived = DerivedCoupled {
         derived: &built.derived,
         cells: scenario.domain.cells,
-        fluid_cells: model.lattice().fluid_cells(),
+        fluid_cells,
         grains: p.len(),
         smallest_radius_cells: p.radius_m.iter().fold(f64::INFINITY, |a, &r| a.min(r)) / units.dx_m,
         dem_critical_step_s: built.dem_critical_step_s.0,
@@ -164,7 +209,12 @@ pub fn run_coupled_with(
         dem_sub_steps: model.sub_steps(),
         warnings: &built.warnings,
     };
-    let json = serde_json::to_string_pretty(&derived).expect("plain data serialises");
+    let mut json = serde_json::to_value(&derived).expect("plain data serialises");
+    if let Some(j) = &job {
+        json["soil"] = serde_json::to_value(j.derived()).expect("plain data serialises");
+        j.log_start();
+    }
+    let json = serde_json::to_string_pretty(&json).expect("plain data serialises");
     write_atomic(&out.join("derived.json"), json.as_bytes())?;
     files.push("derived.json".to_string());
 
@@ -190,6 +240,9 @@ pub fn run_coupled_with(
 
     let pair = FLUID_STEPS_PER_COUPLING;
     let total = scenario.run.steps.div_ceil(pair) * pair;
+    if let Some(j) = &job {
+        j.check_length(origin, total)?;
+    }
     let record = |m: &CoupledModel, s: &mut CsvSeries, g: &mut CsvSeries| {
         let f = m.fluid_summary();
         let mut row = vec![
@@ -279,10 +332,18 @@ pub fn run_coupled_with(
     let mut step = start;
     while step < total {
         let ts = Instant::now();
-        model.step().map_err(|e| IoError::Scenario {
-            path: origin.to_string(),
-            message: format!("at fluid step {}: {e}", model.lattice().steps()),
-        })?;
+        match job.as_mut() {
+            Some(j) => {
+                j.step(&mut model).map_err(|e| IoError::Scenario {
+                    path: origin.to_string(),
+                    message: e.to_string(),
+                })?;
+            }
+            None => model.step().map_err(|e| IoError::Scenario {
+                path: origin.to_string(),
+                message: format!("at fluid step {}: {e}", model.lattice().steps()),
+            })?,
+        }
         stepping_s += ts.elapsed().as_secs_f64();
         step += pair;
         if due(scenario.run.csv_every_steps, step) || step == total {
@@ -293,8 +354,9 @@ pub fn run_coupled_with(
         }
         let stop = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
         if stop || due(checkpoint_every, step) {
-            write_state(out, &resolved, step, || {
-                State::Coupled(Box::new(model.snapshot()))
+            write_state(out, &resolved, step, || match &job {
+                Some(j) => State::Shaking(Box::new(model.snapshot()), j.encode_state()),
+                None => State::Coupled(Box::new(model.snapshot())),
             })?;
         }
         progress(step, total);
@@ -304,6 +366,10 @@ pub fn run_coupled_with(
     }
     files.push("fluid.pvd".to_string());
     files.push("grains.pvd".to_string());
+    let shaking = match &job {
+        Some(j) => Some(j.finish(out, &mut files)?),
+        None => None,
+    };
     list_checkpoints(out, &mut files);
     files.push("summary.json".to_string());
     let cells = model.lattice().dims().cells() as f64;
@@ -313,6 +379,7 @@ pub fn run_coupled_with(
         dem_sub_steps: model.sub_steps(),
         wall_s: stepping_s,
         mlups: cells * (total - start) as f64 / stepping_s.max(1e-12) / 1e6,
+        shaking,
         files,
     };
     let json = serde_json::to_string_pretty(&report).expect("plain data serialises");

@@ -2,7 +2,8 @@
 //! with the unit in its name; unknown keys are refused.
 //!
 //! This module holds the fluid part; the grain, coupling and probe sections are in
-//! [`crate::coupled_scenario`]; shaking joins with its issue.
+//! [`crate::coupled_scenario`], the soil sections (deposit, shaking, centrifuge) in
+//! [`crate::shaking_scenario`].
 
 use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
 use quicksand_sim::FluidModel;
@@ -39,6 +40,15 @@ pub struct Scenario {
     /// Extra measurements of a coupled run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub probe: Vec<crate::coupled_scenario::Probe>,
+    /// Grains prepared before the run (a soil deposit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deposit: Option<crate::shaking_scenario::DepositSection>,
+    /// Base shaking of the saturated column. Present = a shaking run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaking: Option<crate::shaking_scenario::ShakingSection>,
+    /// Centrifuge scaling of the shaking.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centrifuge: Option<crate::shaking_scenario::CentrifugeSection>,
 }
 
 /// `[run]`: how long and how often to write.

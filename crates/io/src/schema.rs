@@ -56,6 +56,8 @@ pub enum Kind {
     Number(Range),
     /// Three numbers `[x, y, z]`, each in the range.
     Vector3(Range),
+    /// Any number of numbers `[a, b, ..]`, each in the range.
+    NumberList(Range),
     /// Three whole numbers `[nx, ny, nz]`, each >= `min`.
     Integer3 {
         /// Smallest allowed value of each.
@@ -87,6 +89,7 @@ impl Kind {
             Kind::Integer { .. } => "integer".into(),
             Kind::Number(_) => "number".into(),
             Kind::Vector3(_) => "array of 3 numbers".into(),
+            Kind::NumberList(_) => "array of numbers".into(),
             Kind::Integer3 { .. } => "array of 3 integers".into(),
             Kind::Table(_) => "table".into(),
             Kind::Tagged { tag, .. } => format!("table selected by `{tag}`"),
@@ -101,7 +104,7 @@ impl Kind {
     pub fn allowed(&self) -> String {
         match self {
             Kind::Integer { min } | Kind::Integer3 { min } => format!(">= {min}"),
-            Kind::Number(r) | Kind::Vector3(r) => r.describe(),
+            Kind::Number(r) | Kind::Vector3(r) | Kind::NumberList(r) => r.describe(),
             Kind::Tagged { variants, .. } => variants
                 .iter()
                 .map(|v| format!("\"{}\"", v.name))
@@ -639,6 +642,337 @@ pub fn scenario_schema() -> Vec<Field> {
             "",
             Presence::Default("momentum exchange with buoyancy"),
             "how fluid and grains exchange momentum",
+        ),
+        field(
+            "deposit",
+            Kind::Table(vec![
+                field(
+                    "grains",
+                    Kind::Integer { min: 1 },
+                    "-",
+                    Presence::Required,
+                    "number of free grains",
+                ),
+                field(
+                    "gradation",
+                    Kind::Tagged {
+                        tag: "kind",
+                        variants: vec![
+                            Variant {
+                                name: "uniform",
+                                doc: "diameters uniform by number in [min, max]",
+                                fields: vec![
+                                    field(
+                                        "min_diameter_m",
+                                        Kind::Number(Range::Positive),
+                                        "m",
+                                        Presence::Required,
+                                        "smallest diameter",
+                                    ),
+                                    field(
+                                        "max_diameter_m",
+                                        Kind::Number(Range::Positive),
+                                        "m",
+                                        Presence::Required,
+                                        "largest diameter, >= min_diameter_m",
+                                    ),
+                                ],
+                            },
+                            Variant {
+                                name: "sieve",
+                                doc: "a sieve curve, interpolated linearly in log d",
+                                fields: vec![
+                                    field(
+                                        "points",
+                                        Kind::TableArray(Box::new(Kind::Table(vec![
+                                            field(
+                                                "diameter_m",
+                                                Kind::Number(Range::Positive),
+                                                "m",
+                                                Presence::Required,
+                                                "sieve opening",
+                                            ),
+                                            field(
+                                                "percent_passing",
+                                                Kind::Number(Range::NonNegative),
+                                                "%",
+                                                Presence::Required,
+                                                "percent passing, 0 at the first point, 100 at \
+                                                 the last",
+                                            ),
+                                        ]))),
+                                        "",
+                                        Presence::Required,
+                                        "the curve, diameters increasing",
+                                    ),
+                                    field(
+                                        "basis",
+                                        Kind::Choice(&["mass", "number"]),
+                                        "",
+                                        Presence::Default("\"mass\""),
+                                        "percentages by mass (a sieve analysis) or by number",
+                                    ),
+                                ],
+                            },
+                        ],
+                    },
+                    "",
+                    Presence::Required,
+                    "grain-size distribution",
+                ),
+                field(
+                    "seed",
+                    Kind::Integer { min: 0 },
+                    "-",
+                    Presence::Default("1"),
+                    "seed of the random sizes and positions",
+                ),
+                field(
+                    "friction",
+                    Kind::Number(Range::NonNegative),
+                    "-",
+                    Presence::Default("0.5"),
+                    "Coulomb friction during deposition: 0 gives the densest packing (porosity \
+                     ~0.36), 0.5 a loose, contractive one (~0.43), the kind that liquefies",
+                ),
+                field(
+                    "settling",
+                    Kind::Choice(&["submerged", "dry"]),
+                    "",
+                    Presence::Default("\"submerged\""),
+                    "settle under the buoyant weight (sand pluviated into water) or the full weight",
+                ),
+                field(
+                    "rough_base",
+                    Kind::Boolean,
+                    "",
+                    Presence::Default("true"),
+                    "a layer of fixed grains on the base wall; a smooth base lets the deposit slide",
+                ),
+                field(
+                    "level_height_m",
+                    Kind::Number(Range::Positive),
+                    "m",
+                    Presence::Default("none"),
+                    "remove the free grains whose centre lies above this height",
+                ),
+                field(
+                    "max_void_ratio",
+                    Kind::Number(Range::Positive),
+                    "-",
+                    Presence::Default("unknown"),
+                    "e_max of the sand, for the relative density (give with min_void_ratio)",
+                ),
+                field(
+                    "min_void_ratio",
+                    Kind::Number(Range::Positive),
+                    "-",
+                    Presence::Default("unknown"),
+                    "e_min of the sand, for the relative density (give with max_void_ratio)",
+                ),
+            ]),
+            "",
+            Presence::Default("none"),
+            "grains prepared at the start of the run with the material of [grains], written \
+             as deposit.csv (reuse it in other runs as grains.file)",
+        ),
+        field(
+            "shaking",
+            Kind::Table(vec![
+                field(
+                    "excitation",
+                    Kind::Tagged {
+                        tag: "kind",
+                        variants: vec![
+                            Variant {
+                                name: "sine",
+                                doc: "a sine with linear ramps",
+                                fields: vec![
+                                    field(
+                                        "amplitude_g",
+                                        Kind::Number(Range::Finite),
+                                        "g",
+                                        Presence::Required,
+                                        "acceleration amplitude in standard gravities",
+                                    ),
+                                    field(
+                                        "frequency_hz",
+                                        Kind::Number(Range::Positive),
+                                        "Hz",
+                                        Presence::Required,
+                                        "frequency",
+                                    ),
+                                    field(
+                                        "cycles",
+                                        Kind::Number(Range::Positive),
+                                        "-",
+                                        Presence::Required,
+                                        "number of cycles, ramps included",
+                                    ),
+                                    field(
+                                        "ramp_up_cycles",
+                                        Kind::Number(Range::NonNegative),
+                                        "-",
+                                        Presence::Default("1"),
+                                        "cycles of linear ramp-up; avoids the velocity jump of \
+                                         an abrupt start",
+                                    ),
+                                    field(
+                                        "ramp_down_cycles",
+                                        Kind::Number(Range::NonNegative),
+                                        "-",
+                                        Presence::Default("1"),
+                                        "cycles of linear ramp-down",
+                                    ),
+                                ],
+                            },
+                            Variant {
+                                name: "sines",
+                                doc: "a sum of sines under a trapezoidal envelope",
+                                fields: vec![
+                                    field(
+                                        "components",
+                                        Kind::TableArray(Box::new(Kind::Table(vec![
+                                            field(
+                                                "amplitude_g",
+                                                Kind::Number(Range::Finite),
+                                                "g",
+                                                Presence::Required,
+                                                "amplitude",
+                                            ),
+                                            field(
+                                                "frequency_hz",
+                                                Kind::Number(Range::Positive),
+                                                "Hz",
+                                                Presence::Required,
+                                                "frequency",
+                                            ),
+                                            field(
+                                                "phase_rad",
+                                                Kind::Number(Range::Finite),
+                                                "rad",
+                                                Presence::Required,
+                                                "phase",
+                                            ),
+                                        ]))),
+                                        "",
+                                        Presence::Required,
+                                        "the sines",
+                                    ),
+                                    field(
+                                        "duration_s",
+                                        Kind::Number(Range::Positive),
+                                        "s",
+                                        Presence::Required,
+                                        "duration",
+                                    ),
+                                    field(
+                                        "ramp_up_s",
+                                        Kind::Number(Range::NonNegative),
+                                        "s",
+                                        Presence::Default("0"),
+                                        "linear ramp-up",
+                                    ),
+                                    field(
+                                        "ramp_down_s",
+                                        Kind::Number(Range::NonNegative),
+                                        "s",
+                                        Presence::Default("0"),
+                                        "linear ramp-down",
+                                    ),
+                                ],
+                            },
+                            Variant {
+                                name: "record",
+                                doc: "a recorded acceleration history",
+                                fields: vec![
+                                    field(
+                                        "file",
+                                        Kind::Text,
+                                        "",
+                                        Presence::Required,
+                                        "PEER NGA .AT2 file or two-column CSV (time_s, \
+                                         acceleration_m_s2 or acceleration_g), relative to the \
+                                         scenario's folder",
+                                    ),
+                                    field(
+                                        "format",
+                                        Kind::Choice(&["at2", "csv"]),
+                                        "",
+                                        Presence::Required,
+                                        "the file's format",
+                                    ),
+                                    field(
+                                        "scale",
+                                        Kind::Number(Range::Finite),
+                                        "-",
+                                        Presence::Default("1"),
+                                        "factor on the accelerations",
+                                    ),
+                                    field(
+                                        "baseline_correction",
+                                        Kind::Boolean,
+                                        "",
+                                        Presence::Default("true"),
+                                        "remove the mean and linear drift of the velocity \
+                                         (Boore 2001), so that the base ends at rest",
+                                    ),
+                                ],
+                            },
+                        ],
+                    },
+                    "",
+                    Presence::Required,
+                    "base acceleration along x (in prototype units with [centrifuge])",
+                ),
+                field(
+                    "rest_s",
+                    Kind::Number(Range::NonNegative),
+                    "s",
+                    Presence::Required,
+                    "rest after saturation before the shaking, for the transients to die out; \
+                     run.steps beyond rest and shaking is the dissipation phase",
+                ),
+                field(
+                    "layer_thickness_m",
+                    Kind::Number(Range::Positive),
+                    "m",
+                    Presence::Required,
+                    "thickness of the measurement layers, a few grain diameters",
+                ),
+                field(
+                    "record_every_steps",
+                    Kind::Integer { min: 1 },
+                    "-",
+                    Presence::Default("20"),
+                    "fluid steps between layer records; 20 resolves shaking periods of a few \
+                     thousand steps with 100+ records per cycle",
+                ),
+                field(
+                    "profile_times_s",
+                    Kind::NumberList(Range::NonNegative),
+                    "s",
+                    Presence::Default("start, end of shaking, end of run"),
+                    "times after the start of the shaking of the depth profiles",
+                ),
+            ]),
+            "",
+            Presence::Default("none"),
+            "base shaking of the saturated column, solved in the base frame",
+        ),
+        field(
+            "centrifuge",
+            Kind::Table(vec![field(
+                "g_level",
+                Kind::Number(Range::Positive),
+                "-",
+                Presence::Required,
+                "g-level N >= 1; the excitation is in prototype units and grains.gravity_m_s2 \
+                 is the model's (N g)",
+            )]),
+            "",
+            Presence::Default("none"),
+            "an N-g centrifuge model",
         ),
         field(
             "probe",

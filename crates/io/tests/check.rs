@@ -249,6 +249,24 @@ lubrication = { cutoff_cells = 0.667, min_gap_cells = 0.05 }
 kind = "pressure_slab"
 z_min_m = 0.0
 z_max_m = 1e-4
+[deposit]
+grains = 10
+gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }
+seed = 3
+friction = 0.4
+settling = "dry"
+rough_base = false
+level_height_m = 1e-2
+max_void_ratio = 0.9
+min_void_ratio = 0.6
+[shaking]
+excitation = { kind = "sine", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }
+rest_s = 0.001
+layer_thickness_m = 2e-3
+record_every_steps = 10
+profile_times_s = [0.0, 0.5]
+[centrifuge]
+g_level = 50.0
 "#;
     // The grain file the scenario names, written where the check will look for it.
     let dir = tempfile::tempdir().unwrap();
@@ -269,6 +287,18 @@ z_max_m = 1e-4
         .replace("sound_speed_m_s = 0.5", "tau = 0.8")
         .replace("{ kind = \"trt\", magic = 0.25 }", "{ kind = \"bgk\" }"),
         full.replace("sound_speed_m_s = 0.5", "dt_s = 1e-4"),
+        full.replace(
+            "{ kind = \"uniform\", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }",
+            "{ kind = \"sieve\", basis = \"mass\", points = [{ diameter_m = 0.5e-3, percent_passing = 0.0 }, { diameter_m = 1e-3, percent_passing = 100.0 }] }",
+        )
+        .replace(
+            "{ kind = \"sine\", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }",
+            "{ kind = \"sines\", components = [{ amplitude_g = 0.1, frequency_hz = 2.0, phase_rad = 0.0 }], duration_s = 2.0, ramp_up_s = 0.5, ramp_down_s = 0.5 }",
+        ),
+        full.replace(
+            "{ kind = \"sine\", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }",
+            "{ kind = \"record\", file = \"motion.at2\", format = \"at2\", scale = 1.0, baseline_correction = true }",
+        ),
     ];
     for d in &docs {
         Scenario::parse(d, "full").unwrap();

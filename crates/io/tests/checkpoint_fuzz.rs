@@ -107,7 +107,7 @@ fn exercise(bytes: &[u8]) {
                 g.run(2);
             }
         }
-        State::Coupled(_) => {}
+        State::Coupled(_) | State::Shaking(..) => {}
     }
 }
 

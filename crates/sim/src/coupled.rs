@@ -87,6 +87,8 @@ pub struct CoupledModel {
     sub_steps: usize,
     loads: Vec<HydroLoad>,
     initial_mass: f64,
+    fluid_body_force_n_m3: DVec3,
+    base_acceleration_m_s2: DVec3,
 }
 
 impl CoupledModel {
@@ -124,6 +126,8 @@ impl CoupledModel {
             sub_steps,
             loads: Vec::new(),
             initial_mass: 0.0,
+            fluid_body_force_n_m3: DVec3::ZERO,
+            base_acceleration_m_s2: DVec3::ZERO,
         };
         model
             .mex
@@ -149,6 +153,7 @@ impl CoupledModel {
         let rho_f = self.mex.grid().units.density_kg_m3;
         let g = self.grains.config().gravity_m_s2;
         let buoyancy = self.settings.buoyancy;
+        let a_base = self.base_acceleration_m_s2;
         let lubrication = self
             .settings
             .lubrication
@@ -166,7 +171,7 @@ impl CoupledModel {
                 .as_ref()
                 .and_then(|f| f.get(p.id[i] as usize))
                 .map_or(DVec3::ZERO, |f| f.force_n);
-            p.external_force_n[i] = l.force_n + b + close;
+            p.external_force_n[i] = l.force_n + b + close - p.mass_kg[i] * a_base;
             p.external_torque_n_m[i] = l.torque_n_m;
         }
         self.grains.run(self.sub_steps);
@@ -175,9 +180,32 @@ impl CoupledModel {
 
     /// Sets the fluid's body-force density (N/m^3), e.g. a mean pressure gradient.
     pub fn set_fluid_body_force_n_m3(&mut self, f: [f64; 3]) {
+        self.fluid_body_force_n_m3 = DVec3::from_array(f);
+        self.apply_fluid_body_force();
+    }
+
+    /// Solves in the frame of a base accelerating at `a` (m/s^2) from the next step on: every
+    /// free grain gets the inertial force -m a and the fluid the body force -rho_f a, on top of
+    /// the fluid body force set by [`Self::set_fluid_body_force_n_m3`]
+    /// (`../shared/reference/scaling.md`, base-frame option; `docs/soil.md`). The buoyancy
+    /// stays -rho_f V g: the fluid's pressure gradient that balances -rho_f a is resolved by
+    /// the lattice, and the grains feel it through the momentum exchange. Zero (the default)
+    /// is an inertial frame.
+    pub fn set_base_acceleration_m_s2(&mut self, a: DVec3) {
+        self.base_acceleration_m_s2 = a;
+        self.apply_fluid_body_force();
+    }
+
+    /// The base acceleration of [`Self::set_base_acceleration_m_s2`] (m/s^2).
+    pub fn base_acceleration_m_s2(&self) -> DVec3 {
+        self.base_acceleration_m_s2
+    }
+
+    fn apply_fluid_body_force(&mut self) {
         let u = self.mex.grid().units;
+        let f = self.fluid_body_force_n_m3 - u.density_kg_m3 * self.base_acceleration_m_s2;
         self.lattice
-            .set_body_force(f.map(|v| u.force_density_lu(v)));
+            .set_body_force(f.to_array().map(|v| u.force_density_lu(v)));
     }
 
     /// The lattice.

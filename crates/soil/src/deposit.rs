@@ -65,6 +65,15 @@ impl DepositGrain {
     }
 }
 
+/// Elastic constants of a Hertz-Mindlin grain material.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HertzMaterial {
+    /// Young's modulus (Pa), > 0.
+    pub youngs_modulus_pa: f64,
+    /// Poisson's ratio (-), in (-1, 0.5).
+    pub poisson_ratio: f64,
+}
+
 /// The base of the deposit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -156,8 +165,13 @@ pub struct DepositSpec {
     /// Grain density (kg/m^3), > 0. Quartz sand: 2650.
     pub grain_density_kg_m3: f64,
     /// Normal contact stiffness of the linear spring (N/m), > 0; see
-    /// [`normal_stiffness_for_overlap`].
+    /// [`normal_stiffness_for_overlap`]. Not used when [`Self::hertz`] is set.
     pub normal_stiffness_n_per_m: f64,
+    /// Settle with a Hertz-Mindlin law of this grain material (Young's modulus in Pa, Poisson
+    /// ratio) instead of the linear spring, e.g. the law a shaking run will use, so that the
+    /// deposit's overlaps are already those of that law. Default `None` (linear spring).
+    #[serde(default)]
+    pub hertz: Option<HertzMaterial>,
     /// Normal restitution coefficient (-), in (0, 1]. 0.5 is a common value for sand.
     pub restitution: f64,
     /// Coulomb friction during deposition (-), >= 0: 0 gives the densest, 0.5 and above the
@@ -204,6 +218,7 @@ impl DepositSpec {
             seed: 1,
             grain_density_kg_m3: 2650.0,
             normal_stiffness_n_per_m,
+            hertz: None,
             restitution: 0.5,
             deposition_friction: 0.0,
             local_damping: 0.7,
@@ -912,16 +927,28 @@ pub fn prepare(spec: &DepositSpec) -> Result<Prepared, SoilError> {
         base_level_m: base_level,
         grains: base_grains.into_iter().chain(free).collect(),
     };
-    let material = Material {
-        density_kg_m3: spec.grain_density_kg_m3,
-        youngs_modulus_pa: 1e7,
-        poisson_ratio: 0.3,
+    let (material, law) = match spec.hertz {
+        Some(h) => (
+            Material {
+                density_kg_m3: spec.grain_density_kg_m3,
+                youngs_modulus_pa: h.youngs_modulus_pa,
+                poisson_ratio: h.poisson_ratio,
+            },
+            ContactLaw::hertz_mindlin(spec.restitution, spec.deposition_friction),
+        ),
+        None => (
+            Material {
+                density_kg_m3: spec.grain_density_kg_m3,
+                youngs_modulus_pa: 1e7,
+                poisson_ratio: 0.3,
+            },
+            ContactLaw::linear_frictional(
+                spec.normal_stiffness_n_per_m,
+                spec.restitution,
+                spec.deposition_friction,
+            ),
+        ),
     };
-    let law = ContactLaw::linear_frictional(
-        spec.normal_stiffness_n_per_m,
-        spec.restitution,
-        spec.deposition_friction,
-    );
     let d_min = diameters.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let mut cfg = DemConfig::new(spec.length_x_m, spec.length_y_m, 1e-12, 0.1 * d_min);
     cfg.gravity_m_s2 = DVec3::new(0.0, 0.0, -spec.settling_gravity_m_s2());

@@ -60,6 +60,9 @@ pub enum SoilError {
         /// Its threshold (-).
         unbalanced_threshold: f64,
     },
+    /// The coupled model failed during a run (unstable fluid, a grain moving too fast, ...).
+    #[error("{0}")]
+    Model(String),
     /// The grain solver refused a set-up.
     #[error(transparent)]
     Grains(#[from] DemError),

@@ -286,7 +286,7 @@ pub struct Sample {
 }
 
 /// Time-history recorder of layer measurements.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LayerRecorder {
     layers: Layers,
     frame: Frame,

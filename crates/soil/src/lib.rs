@@ -9,6 +9,7 @@
 // Negated comparisons are deliberate: `!(x > 0.0)` also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod column;
 pub mod deposit;
 pub mod deposit_csv;
 pub mod error;
@@ -16,6 +17,7 @@ pub mod excitation;
 pub mod gradation;
 pub mod layers;
 pub mod scaling;
+pub mod shaking;
 
 pub use error::SoilError;
 

@@ -1,0 +1,144 @@
+//! A shaking run (deposit preparation, rest, shaking, dissipation) stopped as by SIGINT in each
+//! phase and resumed from its checkpoint writes the same files, byte for byte, as the run that
+//! never stopped (timings aside). The stops fall before, across and after the rest-to-shaking
+//! and shaking-to-dissipation phase changes.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use quicksand_io::run::RunControl;
+use quicksand_io::run_coupled::{run_coupled, run_coupled_with};
+use quicksand_io::scenario::Scenario;
+use quicksand_io::IoError;
+
+/// 40 grains in a 4 mm x 4 mm column at 6 cells per diameter in a 50-g model: rest 42 fluid
+/// steps, one cycle of a 50 Hz prototype (2,500 Hz model) sine, 126 steps, then dissipation.
+const SCENARIO: &str = r#"
+[run]
+steps = 260
+csv_every_steps = 30
+vtk_every_steps = 100
+checkpoint_every_steps = 50
+[domain]
+cells = [24, 24, 36]
+z_min = { kind = "no_slip" }
+z_max = { kind = "pressure", excess_pressure_pa = 0.0 }
+[fluid]
+density_kg_m3 = 1000.0
+kinematic_viscosity_m2_s = 1.44e-3
+dx_m = 1.6666666666666667e-4
+sound_speed_m_s = 30.0
+max_velocity_m_s = 0.5
+[grains]
+density_kg_m3 = 2650.0
+youngs_modulus_pa = 5.0e7
+gravity_m_s2 = [0.0, 0.0, -490.3325]
+[deposit]
+grains = 40
+gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }
+[shaking]
+excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 50.0, cycles = 1, ramp_up_cycles = 0, ramp_down_cycles = 0 }
+rest_s = 1.3e-4
+layer_thickness_m = 1.0e-3
+record_every_steps = 10
+[centrifuge]
+g_level = 50.0
+"#;
+
+fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().into_string().unwrap();
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        let json = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
+        match name.as_str() {
+            "summary.json" => {
+                let mut v = json(&bytes);
+                v["wall_s"] = 0.into();
+                v["mlups"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "deposit.json" => {
+                let mut v = json(&bytes);
+                v["wall_s"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "derived.json" => {
+                let mut v = json(&bytes);
+                v["soil"]["deposition"]["wall_s"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "scenario.toml" => {
+                let root = std::fs::canonicalize(dir).unwrap().display().to_string();
+                let text = String::from_utf8(bytes).unwrap().replace(&root, "<out>");
+                bytes = text.into_bytes();
+            }
+            _ => {}
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
+#[test]
+fn a_stopped_and_resumed_shaking_run_writes_the_same_files() {
+    let s = Scenario::parse(SCENARIO, "s.toml").unwrap();
+    let straight = tempfile::tempdir().unwrap();
+    let report = run_coupled(
+        &s,
+        "s.toml",
+        straight.path(),
+        straight.path(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let shaking = report.shaking.expect("a shaking run reports its summary");
+    assert!(shaking.layers.len() >= 2);
+    let expected = contents(straight.path());
+    for name in ["deposit.csv", "layers.csv", "profiles.csv", "derived.json"] {
+        assert!(expected.contains_key(name), "{name} missing");
+    }
+    for stop_at in [20u64, 60, 200] {
+        let dir = tempfile::tempdir().unwrap();
+        let stop = AtomicBool::new(false);
+        let mut progress = |done: u64, _| {
+            if done >= stop_at {
+                stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        };
+        let control = RunControl {
+            resume: false,
+            stop: Some(&stop),
+        };
+        let e = run_coupled_with(&s, "s.toml", dir.path(), dir.path(), &mut progress, control)
+            .unwrap_err();
+        assert!(matches!(e, IoError::Interrupted { .. }), "{e}");
+        let control = RunControl {
+            resume: true,
+            stop: None,
+        };
+        run_coupled_with(
+            &s,
+            "s.toml",
+            dir.path(),
+            dir.path(),
+            &mut |_, _| {},
+            control,
+        )
+        .unwrap();
+        let got = contents(dir.path());
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            expected.keys().collect::<Vec<_>>(),
+            "stopped at {stop_at}"
+        );
+        for (name, bytes) in &expected {
+            if name.starts_with("checkpoint") {
+                continue;
+            }
+            assert!(got[name] == *bytes, "stopped at {stop_at}: {name} differs");
+        }
+    }
+}
