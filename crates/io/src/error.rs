@@ -63,6 +63,14 @@ pub enum IoError {
         /// The output folder.
         folder: PathBuf,
     },
+    /// A plot could not be drawn or encoded (or there was nothing to plot).
+    #[error("cannot draw plot {}: {message}", .path.display())]
+    Plot {
+        /// The file, or the output folder when no plot could be started.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// A VTK file could not be encoded.
     #[error("cannot encode VTK file {path}: {message}")]
     Vtk {

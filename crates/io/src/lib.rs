@@ -1,5 +1,5 @@
 //! Input and output: the scenario file and its checks (`quicksand check`), VTK XML for ParaView (fluid fields and grains), CSV time
-//! series and the run loop that writes them.
+//! series, PNG plots of shaking runs and the run loop that writes them.
 
 pub mod atomic;
 pub mod check;
@@ -8,6 +8,7 @@ pub mod cost;
 pub mod coupled_scenario;
 pub mod error;
 pub mod grain_file;
+pub mod plots;
 pub mod run;
 pub mod run_coupled;
 pub mod scenario;
