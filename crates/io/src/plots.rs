@@ -19,7 +19,7 @@ use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 use plotters_backend::{BackendColor, BackendCoord, BackendTextStyle, DrawingErrorKind};
-use quicksand_soil::layers::{LayerRecorder, Sample};
+use quicksand_soil::layers::{LayerRecorder, LayerSample, Sample};
 
 use crate::atomic::write_atomic;
 use crate::IoError;
@@ -49,7 +49,7 @@ const FONT: &str = "sans-serif";
 const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Height of `acceleration.png` (px) for `layers` layers: one panel per layer plus the base
-/// input, at least [`HEIGHT_PX`], 80 px a panel beyond seven panels.
+/// input, max([`HEIGHT_PX`], 100 + 80 (layers + 1)).
 pub fn acceleration_height_px(layers: usize) -> u32 {
     HEIGHT_PX.max(100 + 80 * (layers as u32 + 1))
 }
@@ -182,11 +182,7 @@ impl<'a> Data<'a> {
     }
 
     /// The value `f` of layer `k` at every record (NaN where the layer is missing).
-    fn series(
-        &self,
-        k: usize,
-        f: impl Fn(&quicksand_soil::layers::LayerSample) -> f64,
-    ) -> Vec<f64> {
+    fn series(&self, k: usize, f: impl Fn(&LayerSample) -> f64) -> Vec<f64> {
         self.samples
             .iter()
             .map(|s| s.layers.get(k).map(&f).unwrap_or(f64::NAN))
@@ -512,21 +508,26 @@ fn palette(i: usize, n: usize) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// The finite range of `values`, widened to include `include`, padded by 5 % and never empty.
+/// Whether `v` can be drawn: finite and small enough that axis arithmetic stays finite.
+fn plottable(v: f64) -> bool {
+    v.is_finite() && v.abs() <= 1e300
+}
+
+/// The plottable range of `values`, widened to include `include`, padded by 5 % and never empty.
 fn range(values: impl IntoIterator<Item = f64>, include: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.into_iter().chain(include.iter().copied()) {
-        if v.is_finite() {
+        if plottable(v) {
             lo = lo.min(v);
             hi = hi.max(v);
         }
     }
-    if !(lo.is_finite() && hi.is_finite()) {
+    if lo > hi {
         return (0.0, 1.0);
     }
     let span = hi - lo;
     let scale = lo.abs().max(hi.abs());
-    if !(span > 1e-9 * scale) || !span.is_finite() {
+    if span <= 1e-9 * scale {
         let d = if scale > 0.0 { 0.05 * scale } else { 1.0 };
         return (lo - d, hi + d);
     }
@@ -553,7 +554,7 @@ fn pieces(
     points: impl IntoIterator<Item = (f64, f64)>,
     (y_lo, y_hi): (f64, f64),
 ) -> Vec<Vec<(f64, f64)>> {
-    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let finite = |p: &(f64, f64)| plottable(p.0) && plottable(p.1);
     let inside = |p: &(f64, f64)| p.1 >= y_lo && p.1 <= y_hi;
     let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut cur: Vec<(f64, f64)> = Vec::new();
@@ -699,7 +700,7 @@ fn history(
     data: &Data<'_>,
     heading: &str,
     y_desc: &str,
-    f: impl Fn(&quicksand_soil::layers::LayerSample) -> f64,
+    f: impl Fn(&LayerSample) -> f64,
     dashed: &[f64],
     limits: Option<(f64, f64)>,
 ) -> Drawn {
@@ -775,7 +776,7 @@ fn acceleration(root: &Area<'_>, data: &Data<'_>, recorder: &LayerRecorder) -> D
     let peak = traces
         .iter()
         .flat_map(|t| t.2.iter())
-        .filter(|v| v.is_finite())
+        .filter(|v| plottable(**v))
         .fold(0.0f64, |m, v| m.max(v.abs()));
     let y_range = range([-peak, peak], &[]);
     let x_range = range(data.times(), &[]);
@@ -792,7 +793,8 @@ fn acceleration(root: &Area<'_>, data: &Data<'_>, recorder: &LayerRecorder) -> D
         let mut chart = ChartBuilder::on(&plot)
             .margin_left(12)
             .margin_right(12)
-            .margin_top(6)
+            .margin_top(9)
+            .margin_bottom(if last { 0 } else { 9 })
             .x_label_area_size(if last { axis_px } else { 0 })
             .y_label_area_size(78)
             .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
@@ -841,8 +843,8 @@ fn stress_strain(root: &Area<'_>, data: &Data<'_>) -> Drawn {
         let gamma = data.series(k, |l| l.shear_strain * 100.0);
         let tau = data.series(k, |l| l.state.shear_stress_xz_pa / 1e3);
         let pts: Vec<(f64, f64)> = gamma.iter().copied().zip(tau.iter().copied()).collect();
-        let x_range = range(pts.iter().filter(|p| p.1.is_finite()).map(|p| p.0), &[]);
-        let y_range = range(pts.iter().filter(|p| p.0.is_finite()).map(|p| p.1), &[]);
+        let x_range = range(pts.iter().filter(|p| plottable(p.1)).map(|p| p.0), &[]);
+        let y_range = range(pts.iter().filter(|p| plottable(p.0)).map(|p| p.1), &[]);
         let mut chart = ChartBuilder::on(area)
             .margin(8)
             .caption(format!("depth {}", data.label(k)), (FONT, 15))
@@ -898,6 +900,14 @@ fn time_label(t: f64) -> String {
     format!("t = {t:.decimals$} s")
 }
 
+/// A profile panel: its area, axis title, value of a layer and axis limits.
+type Panel<'x, 'b> = (
+    &'x Area<'b>,
+    &'static str,
+    fn(&LayerSample) -> f64,
+    Option<(f64, f64)>,
+);
+
 /// r_u and sigma'_v against depth at the chosen records.
 fn profiles(root: &Area<'_>, data: &Data<'_>, times_s: &[f64]) -> Drawn {
     let body = title(root, "Profiles with depth")?;
@@ -910,16 +920,10 @@ fn profiles(root: &Area<'_>, data: &Data<'_>, times_s: &[f64]) -> Drawn {
     let records = profile_records(data.samples, times_s);
     let per_m = data.unit.per_m;
     let depth_axis = |d: f64| -d * per_m;
-    let h = data.height_m.abs() * per_m;
-    let y_range = (-h, 0.0);
+    let y_range = range([-data.height_m * per_m, 0.0], &[]);
     let y_desc = format!("depth below surface ({})", data.unit.name);
     let mut entries = Vec::new();
-    let panels: [(
-        &Area<'_>,
-        &str,
-        fn(&quicksand_soil::layers::LayerSample) -> f64,
-        Option<(f64, f64)>,
-    ); 2] = [
+    let panels: [Panel<'_, '_>; 2] = [
         (
             &left,
             "r_u (-)",

@@ -17,9 +17,9 @@ use quicksand_soil::layers::{BaseState, Frame, LayerRecorder, LayerState, Layers
 const LAYERS: usize = 4;
 const THICKNESS_M: f64 = 2e-3;
 
-/// Four free grains, one per 2 mm layer, in a 4 mm periodic box.
-fn system() -> System {
-    let specs: Vec<ParticleSpec> = (0..LAYERS)
+/// `layers` free grains, one per 2 mm layer, in a 4 mm periodic box.
+fn system(layers: usize) -> System {
+    let specs: Vec<ParticleSpec> = (0..layers)
         .map(|k| {
             ParticleSpec::at_rest(
                 4e-4,
@@ -63,12 +63,12 @@ fn state(z_mid_m: f64, u_pa: f64, sigma_pa: f64, tau_pa: f64, coordination: f64)
     }
 }
 
-/// `records` records of 2 Hz shaking over `LAYERS` layers, r_u building up to 1 in the upper
+/// `records` records of 2 Hz shaking over `n` layers, r_u building up to 1 in the upper
 /// layers; with `dry_top`, the top layer has sigma'_v0 = 0 (r_u `None`).
-fn recorder(records: usize, dry_top: bool) -> LayerRecorder {
-    let layers = Layers::new(0.0, LAYERS as f64 * THICKNESS_M, THICKNESS_M).unwrap();
+fn recorder(records: usize, n: usize, dry_top: bool) -> LayerRecorder {
+    let layers = Layers::new(0.0, n as f64 * THICKNESS_M, THICKNESS_M).unwrap();
     let mut rec = LayerRecorder::new(layers, Frame::Laboratory);
-    let mut sys = system();
+    let mut sys = system(n);
     let (f_hz, a_m_s2) = (2.0, 2.0);
     let w = 2.0 * PI * f_hz;
     for i in 0..records {
@@ -86,15 +86,15 @@ fn recorder(records: usize, dry_top: bool) -> LayerRecorder {
             }
         }
         sys.invalidate();
-        let states = (0..LAYERS)
+        let states = (0..n)
             .map(|k| {
-                let depth = (LAYERS - k) as f64 - 0.5;
-                let sigma0 = if dry_top && k == LAYERS - 1 {
+                let depth = (n - k) as f64 - 0.5;
+                let sigma0 = if dry_top && k == n - 1 {
                     0.0
                 } else {
                     1000.0 * depth
                 };
-                let ru = (progress * (0.7 + 0.15 * k as f64)).min(1.0);
+                let ru = (progress * (0.7 + 0.6 * k as f64 / n as f64)).min(1.0);
                 let sigma = sigma0 * (1.0 - ru);
                 let tau = 0.2 * sigma0 * (1.0 - 0.8 * progress) * (w * t).sin();
                 state(
@@ -135,13 +135,13 @@ fn decode(path: &Path) -> (u32, u32, usize) {
     (info.width, info.height, colours.len())
 }
 
-fn check_all(dir: &Path, written: &[std::path::PathBuf]) {
+fn check_all(dir: &Path, written: &[std::path::PathBuf], layers: usize) {
     assert_eq!(written.len(), PLOT_FILES.len());
     for (path, name) in written.iter().zip(PLOT_FILES) {
         assert_eq!(path, &dir.join(name));
         let (w, h, colours) = decode(path);
         let expected_h = if name == "acceleration.png" {
-            acceleration_height_px(LAYERS)
+            acceleration_height_px(layers)
         } else {
             HEIGHT_PX
         };
@@ -169,15 +169,22 @@ fn keep(written: &[std::path::PathBuf], prefix: &str) {
 
 #[test]
 fn six_valid_non_blank_pngs() {
-    let rec = recorder(200, false);
+    let rec = recorder(200, LAYERS, false);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("plots");
     let written = write_shaking_plots(&rec, &[0.0, 0.5, 1.0, 1.99], &out).unwrap();
-    check_all(&out, &written);
+    check_all(&out, &written, LAYERS);
     keep(&written, "");
     // Rewriting replaces the files in place.
     let again = write_shaking_plots(&rec, &[], &out).unwrap();
-    check_all(&out, &again);
+    check_all(&out, &again, LAYERS);
+    // Many layers: a colour ramp, a taller acceleration figure.
+    let many = recorder(120, 12, false);
+    let out = dir.path().join("many");
+    let written = write_shaking_plots(&many, &[0.3, 1.1], &out).unwrap();
+    assert_eq!(acceleration_height_px(12), 1140);
+    check_all(&out, &written, 12);
+    keep(&written, "many-");
 }
 
 #[test]
@@ -195,28 +202,33 @@ fn no_records_is_an_error() {
 fn degenerate_records_still_give_valid_figures() {
     let dir = tempfile::tempdir().unwrap();
     // One record: no accelerations, one point per line.
-    let one = recorder(1, false);
+    let one = recorder(1, LAYERS, false);
     let written = write_shaking_plots(&one, &[5.0], &dir.path().join("one")).unwrap();
-    check_all(&dir.path().join("one"), &written);
+    check_all(&dir.path().join("one"), &written, LAYERS);
     keep(&written, "one-");
     // Two records with a layer of undefined r_u and odd profile times.
-    let two = recorder(2, true);
+    let two = recorder(2, LAYERS, true);
     let written = write_shaking_plots(
         &two,
         &[f64::NAN, f64::INFINITY, -1.0],
         &dir.path().join("two"),
     )
     .unwrap();
-    check_all(&dir.path().join("two"), &written);
+    check_all(&dir.path().join("two"), &written, LAYERS);
     keep(&written, "two-");
-    // Undefined r_u everywhere after a constant start.
+    // Undefined r_u (sigma'_v0 = 0) and constant series below a top layer of absurd values.
     let dry = {
         let layers = Layers::new(0.0, 8e-3, 2e-3).unwrap();
         let mut rec = LayerRecorder::new(layers, Frame::Base);
-        let sys = system();
+        let sys = system(LAYERS);
         for i in 0..5 {
+            // Then absurd values in the top layer: huge, infinite, NaN.
+            let wild = [0.0, 1e305, f64::INFINITY, f64::NAN, -f64::MAX][i];
             let states = (0..LAYERS)
-                .map(|k| state((k as f64 + 0.5) * THICKNESS_M, 0.0, 0.0, 0.0, 4.0))
+                .map(|k| {
+                    let v = if k == LAYERS - 1 { wild } else { 0.0 };
+                    state((k as f64 + 0.5) * THICKNESS_M, v, v, v, 4.0 + v)
+                })
                 .collect();
             rec.record(i as f64, &sys, states, BaseState::default())
                 .unwrap();
@@ -224,7 +236,7 @@ fn degenerate_records_still_give_valid_figures() {
         rec
     };
     let written = write_shaking_plots(&dry, &[2.0], &dir.path().join("dry")).unwrap();
-    check_all(&dir.path().join("dry"), &written);
+    check_all(&dir.path().join("dry"), &written, LAYERS);
     keep(&written, "dry-");
 }
 
@@ -233,6 +245,27 @@ fn unwritable_folder_names_the_path() {
     let dir = tempfile::tempdir().unwrap();
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, b"x").unwrap();
-    let e = write_shaking_plots(&recorder(3, false), &[], &blocker.join("sub")).unwrap_err();
+    let e =
+        write_shaking_plots(&recorder(3, LAYERS, false), &[], &blocker.join("sub")).unwrap_err();
     assert!(e.to_string().contains("file"), "{e}");
+}
+
+#[test]
+fn the_outputs_reference_names_every_plot() {
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/outputs.md"),
+    )
+    .unwrap();
+    let mut on = false;
+    let mut named = Vec::new();
+    for line in doc.lines() {
+        if let Some(h) = line.strip_prefix("## ") {
+            on = h.starts_with("Shaking runs: PNG plots");
+            continue;
+        }
+        if let Some(rest) = line.strip_prefix("| `").filter(|_| on) {
+            named.push(rest.split('`').next().unwrap().to_string());
+        }
+    }
+    assert_eq!(named, PLOT_FILES);
 }
