@@ -48,10 +48,28 @@ const LEGEND_PX: u32 = 190;
 const FONT: &str = "sans-serif";
 const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
-/// Height of `acceleration.png` (px) for `layers` layers: one panel per layer plus the base
-/// input, max([`HEIGHT_PX`], 100 + 80 (layers + 1)).
+/// Most layers given their own panel (acceleration, stress-strain) or legend entry; with more
+/// layers, this many are chosen evenly over the depth, the top and bottom layers included.
+pub const MAX_SHOWN_LAYERS: usize = 24;
+
+/// Height of `acceleration.png` (px) for `layers` layers: one panel per shown layer (at most
+/// [`MAX_SHOWN_LAYERS`]) plus the base input, max([`HEIGHT_PX`], 100 + 80 (panels)).
 pub fn acceleration_height_px(layers: usize) -> u32 {
-    HEIGHT_PX.max(100 + 80 * (layers as u32 + 1))
+    let panels = layers.min(MAX_SHOWN_LAYERS) as u32 + 1;
+    HEIGHT_PX.max(100 + 80 * panels)
+}
+
+/// Indices of the layers shown of `n` (bottom layer = 0), shallowest first.
+fn shown_layers(n: usize) -> Vec<usize> {
+    if n <= MAX_SHOWN_LAYERS {
+        return (0..n).rev().collect();
+    }
+    let last = (MAX_SHOWN_LAYERS - 1) as f64;
+    let mut idx: Vec<usize> = (0..MAX_SHOWN_LAYERS)
+        .map(|i| ((n - 1) as f64 * (1.0 - i as f64 / last)).round() as usize)
+        .collect();
+    idx.dedup();
+    idx
 }
 
 /// Writes the six PNG figures of [`PLOT_FILES`] into `dir` (created if missing) and returns
@@ -169,6 +187,12 @@ impl<'a> Data<'a> {
     /// Layers from the shallowest down (indices, bottom layer = 0).
     fn shallow_first(&self) -> impl Iterator<Item = usize> {
         (0..self.depths.len()).rev()
+    }
+
+    /// The layers given a panel or a legend entry, shallowest first: all of them up to
+    /// [`MAX_SHOWN_LAYERS`], else that many spread evenly from the top layer to the bottom one.
+    fn shown(&self) -> Vec<usize> {
+        shown_layers(self.depths.len())
     }
 
     fn label(&self, k: usize) -> String {
@@ -734,27 +758,31 @@ fn history(
     for &y in dashed {
         dashed_hline(&mut chart, x_range, y, RGBColor(60, 60, 60))?;
     }
-    let mut entries = Vec::new();
     for (k, values) in &lines {
-        let colour = data.colour(*k);
         draw_line(
             &mut chart,
             data.times().zip(values.iter().copied()),
             y_range,
-            colour,
+            data.colour(*k),
             false,
         )?;
-        entries.push((data.label(*k), colour));
     }
+    let entries: Vec<(String, RGBColor)> = data
+        .shown()
+        .into_iter()
+        .map(|k| (data.label(k), data.colour(k)))
+        .collect();
     legend(&key, "depth below surface", &entries)
 }
 
-/// Stacked panels of laboratory acceleration, shallowest layer on top, base input at the bottom.
+/// Stacked panels of laboratory acceleration, shallowest shown layer on top, base input at the
+/// bottom.
 fn acceleration(root: &Area<'_>, data: &Data<'_>, recorder: &LayerRecorder) -> Drawn {
     let body = title(root, "Horizontal acceleration (laboratory frame)")?;
     let g = STANDARD_GRAVITY_M_S2;
     let mut traces: Vec<(String, RGBColor, Vec<f64>)> = data
-        .shallow_first()
+        .shown()
+        .into_iter()
         .map(|k| {
             let a = recorder.layer_acceleration_m_s2(k);
             let a = if a.len() == data.samples.len() {
@@ -828,18 +856,15 @@ fn acceleration(root: &Area<'_>, data: &Data<'_>, recorder: &LayerRecorder) -> D
     Ok(())
 }
 
-/// tau_xz against gamma_xz, one panel per layer.
+/// tau_xz against gamma_xz, one panel per shown layer.
 fn stress_strain(root: &Area<'_>, data: &Data<'_>) -> Drawn {
     let body = title(root, "Shear stress-strain loops")?;
-    let n = data.depths.len();
+    let shown = data.shown();
+    let n = shown.len();
     let cols = ((n as f64 * 1.4).sqrt().ceil() as usize).clamp(1, n);
     let rows = n.div_ceil(cols);
     let small = rows > 3;
-    for (area, k) in body
-        .split_evenly((rows, cols))
-        .iter()
-        .zip(data.shallow_first())
-    {
+    for (area, k) in body.split_evenly((rows, cols)).iter().zip(shown) {
         let gamma = data.series(k, |l| l.shear_strain * 100.0);
         let tau = data.series(k, |l| l.state.shear_stress_xz_pa / 1e3);
         let pts: Vec<(f64, f64)> = gamma.iter().copied().zip(tau.iter().copied()).collect();
@@ -858,7 +883,7 @@ fn stress_strain(root: &Area<'_>, data: &Data<'_>) -> Drawn {
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
             .y_desc("τxz (kPa)")
-            .x_labels(5)
+            .x_labels(if cols > 4 { 3 } else { 5 })
             .y_labels(5)
             .label_style((FONT, if small { 11 } else { 13 }))
             .axis_desc_style((FONT, if small { 12 } else { 14 }))

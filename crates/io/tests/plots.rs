@@ -185,6 +185,13 @@ fn six_valid_non_blank_pngs() {
     assert_eq!(acceleration_height_px(12), 1140);
     check_all(&out, &written, 12);
     keep(&written, "many-");
+    // More layers than panels: 24 of them are shown.
+    let lots = recorder(30, 60, false);
+    let out = dir.path().join("lots");
+    let written = write_shaking_plots(&lots, &[0.1], &out).unwrap();
+    assert_eq!(acceleration_height_px(60), 100 + 80 * 25);
+    check_all(&out, &written, 60);
+    keep(&written, "lots-");
 }
 
 #[test]
