@@ -440,16 +440,24 @@ impl DrawingBackend for Canvas<'_> {
     }
 }
 
-/// Tick labels for an axis spanning `(lo, hi)`: as many decimals as a fifth of the span needs,
-/// and no "-0".
+/// Tick labels for an axis spanning `(lo, hi)`: as many decimals as a fifth of the span needs
+/// (scientific notation for steps below 1e-4 or values from 1e6), and no "-0".
 fn ticks((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
     let step = (hi - lo).abs() / 5.0;
+    let scientific = !(step >= 1e-4 && lo.abs().max(hi.abs()) < 1e6);
     let decimals = if step > 0.0 && step.is_finite() {
         (-step.log10()).ceil().clamp(0.0, 9.0) as usize
     } else {
         1
     };
     move |v: &f64| {
+        if scientific {
+            return if *v == 0.0 {
+                "0".into()
+            } else {
+                format!("{v:.2e}")
+            };
+        }
         let s = format!("{v:.decimals$}");
         match s.strip_prefix('-') {
             Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
@@ -1015,4 +1023,90 @@ fn profiles(root: &Area<'_>, data: &Data<'_>, times_s: &[f64]) -> Drawn {
         }
     }
     legend(&key, "record", &entries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_break_at_gaps_and_clip_to_the_range() {
+        let nan = f64::NAN;
+        let p = pieces(
+            [
+                (0.0, 0.0),
+                (1.0, 1.0),
+                (2.0, nan),
+                (3.0, 0.5),
+                (4.0, 3.0),
+                (5.0, 0.5),
+            ],
+            (0.0, 2.0),
+        );
+        assert_eq!(
+            p,
+            vec![
+                vec![(0.0, 0.0), (1.0, 1.0)],
+                vec![(3.0, 0.5), (3.6, 2.0)],
+                vec![(4.4, 2.0), (5.0, 0.5)],
+            ]
+        );
+        assert_eq!(
+            pieces([(0.0, 5.0), (1.0, 6.0)], (0.0, 1.0)),
+            Vec::<Vec<_>>::new()
+        );
+        assert_eq!(pieces([(0.0, 0.5)], (0.0, 1.0)), vec![vec![(0.0, 0.5)]]);
+        // A segment crossing the whole band is kept as one piece.
+        assert_eq!(
+            pieces([(0.0, -1.0), (1.0, 3.0)], (0.0, 2.0)),
+            vec![vec![(0.25, 0.0), (0.75, 2.0)]]
+        );
+    }
+
+    #[test]
+    fn ranges_are_never_empty() {
+        assert_eq!(range([], &[]), (0.0, 1.0));
+        assert_eq!(range([f64::NAN, f64::INFINITY, 1e305], &[]), (0.0, 1.0));
+        assert_eq!(range([0.0, 0.0], &[]), (-1.0, 1.0));
+        let (lo, hi) = range([2.0], &[]);
+        assert!(lo < 2.0 && hi > 2.0);
+        let (lo, hi) = range([0.0, 10.0], &[20.0]);
+        assert!((lo + 1.0).abs() < 1e-12 && (hi - 21.0).abs() < 1e-12);
+        assert_eq!(limited((-3.0, 5.0), Some((-0.5, 2.0))), (-0.5, 2.0));
+        assert_eq!(limited((5.0, 6.0), Some((-0.5, 2.0))), (-0.5, 2.0));
+        assert_eq!(limited((0.0, 1.0), Some((-0.5, 2.0))), (0.0, 1.0));
+    }
+
+    #[test]
+    fn tick_labels() {
+        let f = ticks((-0.5, 0.5));
+        assert_eq!(f(&-0.0), "0.0");
+        assert_eq!(f(&-0.2), "-0.2");
+        assert_eq!(ticks((0.0, 400.0))(&200.0), "200");
+        assert_eq!(ticks((0.0, 1e-6))(&5e-7), "5.00e-7");
+        assert_eq!(ticks((0.0, 1e7))(&0.0), "0");
+    }
+
+    #[test]
+    fn shown_layers_are_spread_over_the_depth() {
+        assert_eq!(shown_layers(3), vec![2, 1, 0]);
+        let s = shown_layers(100);
+        assert_eq!(s.len(), MAX_SHOWN_LAYERS);
+        assert_eq!((s[0], s[s.len() - 1]), (99, 0));
+        assert!(s.windows(2).all(|w| w[0] > w[1]));
+    }
+
+    #[test]
+    fn profile_records_are_the_nearest() {
+        let rec = |t: f64| Sample {
+            time_s: t,
+            base: Default::default(),
+            layers: Vec::new(),
+            surface_settlement_m: 0.0,
+        };
+        let s: Vec<Sample> = [0.0, 1.0, 2.0].into_iter().map(rec).collect();
+        assert_eq!(profile_records(&s, &[1.9, 0.6, 2.2, f64::NAN]), vec![1, 2]);
+        assert_eq!(profile_records(&s, &[]), vec![0, 2]);
+        assert_eq!(profile_records(&s[..1], &[f64::NAN]), vec![0]);
+    }
 }
