@@ -6,7 +6,11 @@
 //!   `deposit.json` (porosity, void ratio, relative density, coordination, settling record);
 //! - `layers.csv`: per layer and record, the measurements of `quicksand_soil::layers`
 //!   (docs/outputs.md lists the columns);
-//! - `profiles.csv`: the layers at the profile times;
+//! - `layers_smoothed.csv`: the same with the pore pressures and effective stresses filtered
+//!   over the column's acoustic period (`LayerRecorder::smoothed`); the summary, the profiles
+//!   and the plots use these;
+//! - `profiles.csv`: the smoothed layers at the profile times;
+//! - the PNG plots of [`crate::plots::write_shaking_plots`];
 //! - the `shaking` member of `summary.json` and `derived.json`'s `soil` member (K_f / (n M),
 //!   drainage time over loading period, and the rest of [`ShakingDerived`]).
 
@@ -159,6 +163,7 @@ pub struct ShakingRun {
     derived: ShakingDerived,
     profile_times_s: Vec<f64>,
     spectral: SpectralOptions,
+    pore_pressure_window_s: f64,
 }
 
 impl ShakingRun {
@@ -216,6 +221,7 @@ impl ShakingRun {
             coordination: stats.coordination.max(1e-3),
             d50_m: stats.d50_m,
             thickness_m: stats.surface_height_m - stats.base_level_m,
+            fluid_column_height_m: top - stats.base_level_m,
             grain_density_kg_m3: gs.density_kg_m3,
             grain_shear_modulus_pa: gs.youngs_modulus_pa / (2.0 * (1.0 + gs.poisson_ratio)),
             grain_poisson_ratio: gs.poisson_ratio.max(0.0),
@@ -262,6 +268,9 @@ impl ShakingRun {
                 g_level,
                 deposition,
             },
+            pore_pressure_window_s: sh
+                .pore_pressure_window_s
+                .unwrap_or(column.acoustic_period_s),
             job,
             profile_times_s,
             spectral,
@@ -367,18 +376,36 @@ impl ShakingRun {
         out: &Path,
         files: &mut Vec<String>,
     ) -> Result<quicksand_soil::layers::ShakingSummary, IoError> {
-        let rec = self.job.recorder();
+        let raw = self.job.recorder();
         let err = |e: quicksand_soil::SoilError| IoError::Scenario {
             path: out.display().to_string(),
             message: e.to_string(),
         };
         let mut csv = Vec::new();
-        rec.write_history_csv(&mut csv).map_err(err)?;
+        raw.write_history_csv(&mut csv).map_err(err)?;
         write_atomic(&out.join("layers.csv"), &csv)?;
         files.push("layers.csv".into());
-        write_atomic(&out.join("profiles.csv"), self.profiles_csv().as_bytes())?;
+        let smoothed = raw.smoothed(self.pore_pressure_window_s);
+        let rec = &smoothed;
+        let mut csv = Vec::new();
+        rec.write_history_csv(&mut csv).map_err(err)?;
+        write_atomic(&out.join("layers_smoothed.csv"), &csv)?;
+        files.push("layers_smoothed.csv".into());
+        write_atomic(&out.join("profiles.csv"), self.profiles_csv(rec).as_bytes())?;
         files.push("profiles.csv".into());
         let summary = rec.summary(Some(&self.spectral)).map_err(err)?;
+        if let Some(first) = rec.samples().first() {
+            let times: Vec<f64> = self
+                .profile_times_s
+                .iter()
+                .map(|t| first.time_s + t)
+                .collect();
+            for p in crate::plots::write_shaking_plots(rec, &times, out)? {
+                if let Some(name) = p.file_name() {
+                    files.push(name.to_string_lossy().into_owned());
+                }
+            }
+        }
         for l in &summary.layers {
             tracing::info!(
                 "layer at z = {:.4e} m: sigma'_v0 {:.3e} Pa, peak r_u {}, r_u = 0.9 at {}, \
@@ -397,8 +424,7 @@ impl ShakingRun {
     }
 
     /// The layers at the profile times (nearest record to each), depth below the surface.
-    fn profiles_csv(&self) -> String {
-        let rec = self.job.recorder();
+    fn profiles_csv(&self, rec: &quicksand_soil::layers::LayerRecorder) -> String {
         let samples = rec.samples();
         let mut s = String::from(
             "profile_time_s,time_s,depth_m,z_mid_m,excess_pore_pressure_pa,pore_pressure_ratio,\

@@ -12,8 +12,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::IoError;
 
-/// The embedded default scenario run by `quicksand run` without arguments.
+/// The embedded default scenario run by `quicksand run` without arguments: a small loose
+/// deposit in a 50-g centrifuge model, saturated and shaken until it liquefies
+/// (docs/soil.md, "The default run").
 pub const DEFAULT_SCENARIO: &str = include_str!("default_scenario.toml");
+
+/// A fluid-only scenario (water through a periodic array of fixed grains, also
+/// `examples/sc_array_permeability.toml`), the document the parser and checker tests mutate.
+pub const FLUID_EXAMPLE: &str = include_str!("fluid_example.toml");
 
 /// A whole scenario.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -393,7 +399,7 @@ mod tests {
 
     #[test]
     fn default_scenario_parses_and_derives() {
-        let s = Scenario::parse(DEFAULT_SCENARIO, "<default>").unwrap();
+        let s = Scenario::parse(FLUID_EXAMPLE, "<default>").unwrap();
         let (d, w) = s.derive("<default>").unwrap();
         assert!(w.is_empty(), "{w:?}");
         assert!(d.mach < 0.1);
@@ -401,13 +407,13 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_bad_values_are_refused_with_their_names() {
-        let bad = DEFAULT_SCENARIO.replace("kinematic_viscosity_m2_s", "kinematic_viscosity");
+        let bad = FLUID_EXAMPLE.replace("kinematic_viscosity_m2_s", "kinematic_viscosity");
         let e = Scenario::parse(&bad, "s.toml").unwrap_err().to_string();
         assert!(
             e.contains("s.toml") && e.contains("kinematic_viscosity"),
             "{e}"
         );
-        let mut s = Scenario::parse(DEFAULT_SCENARIO, "s.toml").unwrap();
+        let mut s = Scenario::parse(FLUID_EXAMPLE, "s.toml").unwrap();
         s.fluid.tau = Some(0.5);
         let e = s.derive("s.toml").unwrap_err().to_string();
         assert!(e.contains("fluid.tau") && e.contains("0.5"), "{e}");

@@ -955,6 +955,15 @@ pub fn scenario_schema() -> Vec<Field> {
                     Presence::Default("start, end of shaking, end of run"),
                     "times after the start of the shaking of the depth profiles",
                 ),
+                field(
+                    "pore_pressure_window_s",
+                    Kind::Number(Range::Positive),
+                    "s",
+                    Presence::Default("the column's acoustic period"),
+                    "window of the filter on the layer pore pressures and effective stresses \
+                     (layers_smoothed.csv, summary, plots): the compressible lattice fluid \
+                     rings at the column's first acoustic mode, which one period removes",
+                ),
             ]),
             "",
             Presence::Default("none"),

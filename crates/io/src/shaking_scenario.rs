@@ -89,6 +89,11 @@ pub struct ShakingSection {
     /// `profiles.png`). Default: start, end of shaking and end of the run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub profile_times_s: Vec<f64>,
+    /// Window of the pore-pressure filter (s), > 0. Default: one period of the column's first
+    /// acoustic mode (`quicksand_soil::column::ColumnNumbers::acoustic_period_s`), where the
+    /// compressible lattice fluid rings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pore_pressure_window_s: Option<f64>,
 }
 
 fn default_record_every() -> u64 {

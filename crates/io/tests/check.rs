@@ -3,7 +3,7 @@
 
 use quicksand_io::check::{check_text, nearest, CheckReport};
 use quicksand_io::cost::ThroughputChoice;
-use quicksand_io::scenario::{Scenario, DEFAULT_SCENARIO};
+use quicksand_io::scenario::{Scenario, DEFAULT_SCENARIO, FLUID_EXAMPLE};
 use quicksand_io::schema::key_rows;
 
 fn check(text: &str) -> CheckReport {
@@ -15,8 +15,15 @@ fn keys(r: &CheckReport) -> Vec<&str> {
 }
 
 #[test]
-fn the_default_scenario_is_runnable_without_warnings() {
+fn the_default_shaking_scenario_is_runnable_without_warnings() {
     let r = check(DEFAULT_SCENARIO);
+    assert!(r.runnable(), "{:?}", r.problems);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
+fn the_fluid_example_is_runnable_without_warnings() {
+    let r = check(FLUID_EXAMPLE);
     assert!(r.runnable(), "{:?}", r.problems);
     assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     let names: Vec<&str> = r.quantities.iter().map(|q| q.name.as_str()).collect();
@@ -41,7 +48,7 @@ fn the_default_scenario_is_runnable_without_warnings() {
 
 #[test]
 fn every_problem_is_reported_at_once_with_line_value_and_range() {
-    let bad = DEFAULT_SCENARIO
+    let bad = FLUID_EXAMPLE
         .replace("steps = 6000", "steps = 0")
         .replace("density_kg_m3 = 1000.0", "density_kg_m3 = -1000.0")
         .replace("kinematic_viscosity_m2_s", "kinematic_viscosity")
@@ -97,7 +104,7 @@ fn typos_suggest_the_nearest_key_and_variant() {
         Some("density_kg_m3")
     );
     assert_eq!(nearest("zzz", &["dx_m", "tau"]), None);
-    let r = check(&DEFAULT_SCENARIO.replace("[domain]", "[domian]"));
+    let r = check(&FLUID_EXAMPLE.replace("[domain]", "[domian]"));
     assert!(
         r.problems
             .iter()
@@ -105,11 +112,11 @@ fn typos_suggest_the_nearest_key_and_variant() {
         "{:?}",
         r.problems
     );
-    let r = check(&DEFAULT_SCENARIO.replace("kind = \"trt\"", "kind = \"trtt\""));
+    let r = check(&FLUID_EXAMPLE.replace("kind = \"trt\"", "kind = \"trtt\""));
     let p = &r.problems[0];
     assert_eq!(p.key, "fluid.collision.kind");
     assert!(p.message.contains("did you mean \"trt\""), "{p}");
-    let r = check(&DEFAULT_SCENARIO.replace("[run]", "[run]\ntau = 0.7"));
+    let r = check(&FLUID_EXAMPLE.replace("[run]", "[run]\ntau = 0.7"));
     assert!(
         r.problems
             .iter()
@@ -129,33 +136,33 @@ fn syntax_errors_give_their_line() {
 
 #[test]
 fn groups_types_and_cross_key_rules() {
-    let both = DEFAULT_SCENARIO.replace("tau = 0.8", "tau = 0.8\ndt_s = 1e-4");
+    let both = FLUID_EXAMPLE.replace("tau = 0.8", "tau = 0.8\ndt_s = 1e-4");
     let r = check(&both);
     assert!(
         r.problems[0].message.contains("exactly one of"),
         "{:?}",
         r.problems
     );
-    let none = DEFAULT_SCENARIO.replace("dx_m = 5.0e-5", "");
+    let none = FLUID_EXAMPLE.replace("dx_m = 5.0e-5", "");
     assert!(check(&none).problems[0]
         .message
         .contains("missing the resolution"));
-    let float_steps = DEFAULT_SCENARIO.replace("steps = 6000", "steps = 6e3");
+    let float_steps = FLUID_EXAMPLE.replace("steps = 6000", "steps = 6e3");
     assert!(check(&float_steps).problems[0]
         .message
         .contains("whole number"));
-    let unpaired = DEFAULT_SCENARIO.replace(
+    let unpaired = FLUID_EXAMPLE.replace(
         "cells = [32, 32, 32]",
         "cells = [32, 32, 32]\nx_min = { kind = \"no_slip\" }",
     );
     let r = check(&unpaired);
     assert_eq!(keys(&r), ["domain.x_max"], "{:?}", r.problems);
-    let normal = DEFAULT_SCENARIO.replace(
+    let normal = FLUID_EXAMPLE.replace(
         "cells = [32, 32, 32]",
         "cells = [32, 32, 32]\nz_min = { kind = \"no_slip\" }\nz_max = { kind = \"moving_wall\", velocity_m_s = [0.0, 0.0, 1e-3] }",
     );
     assert_eq!(keys(&check(&normal)), ["domain.z_max.velocity_m_s"]);
-    let mach = DEFAULT_SCENARIO.replace("max_velocity_m_s = 1.0e-2", "max_velocity_m_s = 1.0");
+    let mach = FLUID_EXAMPLE.replace("max_velocity_m_s = 1.0e-2", "max_velocity_m_s = 1.0");
     let r = check(&mach);
     assert!(
         r.problems[0].message.contains("Mach number"),
@@ -167,7 +174,7 @@ fn groups_types_and_cross_key_rules() {
 
 #[test]
 fn doubtful_choices_are_warned() {
-    let coarse = DEFAULT_SCENARIO.replace("radius_m = 0.6e-3", "radius_m = 0.1e-3");
+    let coarse = FLUID_EXAMPLE.replace("radius_m = 0.6e-3", "radius_m = 0.1e-3");
     let r = check(&coarse);
     assert!(r.runnable());
     assert!(
@@ -175,7 +182,7 @@ fn doubtful_choices_are_warned() {
         "{:?}",
         r.warnings
     );
-    let outside = DEFAULT_SCENARIO.replace(
+    let outside = FLUID_EXAMPLE.replace(
         "center_m = [0.8e-3, 0.8e-3, 0.8e-3]",
         "center_m = [1.0, 1.0, 1.0]",
     );
@@ -183,7 +190,7 @@ fn doubtful_choices_are_warned() {
         .warnings
         .iter()
         .any(|w| w.message.contains("no effect")));
-    let still = DEFAULT_SCENARIO.replace("body_force_n_m3 = [50.0, 0.0, 0.0]", "");
+    let still = FLUID_EXAMPLE.replace("body_force_n_m3 = [50.0, 0.0, 0.0]", "");
     assert!(check(&still)
         .warnings
         .iter()
@@ -265,6 +272,7 @@ rest_s = 0.001
 layer_thickness_m = 2e-3
 record_every_steps = 10
 profile_times_s = [0.0, 0.5]
+pore_pressure_window_s = 0.001
 [centrifuge]
 g_level = 50.0
 "#;

@@ -199,3 +199,13 @@ fn outputs_reference_names_exactly_what_a_coupled_run_writes() {
     assert_eq!(grains.len(), GRAIN_COLUMNS.len());
     assert_eq!(names_under(&doc, "`grains.csv`"), grains);
 }
+
+#[test]
+fn outputs_reference_lists_every_layer_history_column() {
+    let doc = std::fs::read_to_string(docs().join("outputs.md")).unwrap();
+    let columns: BTreeSet<String> = quicksand_soil::layers::HISTORY_COLUMNS
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    assert_eq!(names_under(&doc, "`layers.csv`"), columns);
+}

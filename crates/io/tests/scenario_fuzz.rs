@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use quicksand_io::check::check_text;
 use quicksand_io::cost::ThroughputChoice;
-use quicksand_io::scenario::{Scenario, DEFAULT_SCENARIO};
+use quicksand_io::scenario::{Scenario, FLUID_EXAMPLE};
 
 fn check(text: &str) {
     if let Ok(s) = Scenario::parse(text, "fuzz.toml") {
@@ -22,7 +22,7 @@ proptest! {
 
     #[test]
     fn mutated_default_never_panics(pos in 0usize..4000, len in 0usize..12, insert in ".{0,8}") {
-        let base = DEFAULT_SCENARIO;
+        let base = FLUID_EXAMPLE;
         let pos = pos.min(base.len());
         let end = (pos + len).min(base.len());
         if base.is_char_boundary(pos) && base.is_char_boundary(end) {
@@ -38,12 +38,12 @@ proptest! {
     ], key in prop::sample::select(vec![
         "density_kg_m3", "kinematic_viscosity_m2_s", "dx_m", "tau", "max_velocity_m_s", "radius_m"
     ])) {
-        let line_start = DEFAULT_SCENARIO.find(&format!("{key} =")).unwrap();
-        let line_end = line_start + DEFAULT_SCENARIO[line_start..].find('\n').unwrap();
+        let line_start = FLUID_EXAMPLE.find(&format!("{key} =")).unwrap();
+        let line_end = line_start + FLUID_EXAMPLE[line_start..].find('\n').unwrap();
         let replaced = format!(
             "{}{key} = {v:?}{}",
-            &DEFAULT_SCENARIO[..line_start],
-            &DEFAULT_SCENARIO[line_end..]
+            &FLUID_EXAMPLE[..line_start],
+            &FLUID_EXAMPLE[line_end..]
         );
         check(&replaced.replace("NaN", "nan"));
     }

@@ -33,6 +33,9 @@ pub struct ColumnInputs {
     pub d50_m: f64,
     /// Deposit thickness above the base (m), > 0.
     pub thickness_m: f64,
+    /// Height of the fluid from the closed base to the drained surface (m), >= thickness_m:
+    /// the deposit plus the water layer above it.
+    pub fluid_column_height_m: f64,
     /// Grain density (kg/m^3), > fluid density.
     pub grain_density_kg_m3: f64,
     /// Grains' shear modulus (Pa), > 0.
@@ -83,6 +86,14 @@ pub struct ColumnNumbers {
     pub drainage_time_s: f64,
     /// Drainage time over the loading period (-): well above 1 for undrained loading.
     pub drainage_to_loading: f64,
+    /// Undrained P-wave speed of the saturated deposit, sqrt((K_f / n + M) / rho_sat) (m/s)
+    /// (Gassmann's undrained modulus for incompressible grains).
+    pub undrained_p_wave_speed_m_s: f64,
+    /// Period of the column's first acoustic mode (s): four travel times from the closed base
+    /// to the drained surface, through the deposit at the undrained P-wave speed and the
+    /// water layer at c_s (a quarter-wave resonator). The compressible lattice fluid rings at
+    /// it; the layer pore pressures are filtered over this period.
+    pub acoustic_period_s: f64,
 }
 
 /// Derives the column's stiffness and drainage numbers (see the module documentation).
@@ -155,6 +166,9 @@ pub fn column_numbers(c: &ColumnInputs) -> Result<ColumnNumbers, SoilError> {
     let mu = c.fluid_density_kg_m3 * c.fluid_kinematic_viscosity_m2_s;
     let cv = perm * m / mu;
     let t_drain = c.thickness_m.powi(2) / cv;
+    let vp = ((kf / n + m) / rho_sat).sqrt();
+    let water = (c.fluid_column_height_m - c.thickness_m).max(0.0);
+    let acoustic = 4.0 * (c.thickness_m / vp + water / c.fluid_sound_speed_m_s);
     Ok(ColumnNumbers {
         mid_vertical_effective_stress_pa: sigma_v,
         skeleton_bulk_modulus_pa: k,
@@ -169,6 +183,8 @@ pub fn column_numbers(c: &ColumnInputs) -> Result<ColumnNumbers, SoilError> {
         consolidation_coefficient_m2_s: cv,
         drainage_time_s: t_drain,
         drainage_to_loading: t_drain / c.loading_period_s,
+        undrained_p_wave_speed_m_s: vp,
+        acoustic_period_s: acoustic,
     })
 }
 
@@ -182,6 +198,7 @@ mod tests {
             coordination: 6.0,
             d50_m: 1e-3,
             thickness_m: 0.01,
+            fluid_column_height_m: 0.012,
             grain_density_kg_m3: 2650.0,
             grain_shear_modulus_pa: 2.9e10,
             grain_poisson_ratio: 0.15,

@@ -505,6 +505,42 @@ impl LayerRecorder {
         Ok(())
     }
 
+    /// A copy whose pore pressure, excess pore pressure, r_u and effective stresses are
+    /// low-pass filtered in time: two passes of a centred moving average over `window_s` (a
+    /// triangular kernel of total width 2 `window_s`, shortened at the ends of the record),
+    /// the reference values (first record) kept. The lattice fluid is compressible, so the
+    /// column rings at its acoustic frequency (quarter wave over the lattice height, at the
+    /// undrained P-wave speed, see `crate::column`); a window of one acoustic period puts the
+    /// filter's zeros on that mode and its harmonics and passes the loading frequency when the
+    /// two are well apart. `window_s <= 0` returns an unfiltered copy.
+    pub fn smoothed(&self, window_s: f64) -> LayerRecorder {
+        let mut out = self.clone();
+        if !(window_s > 0.0) || self.samples.len() < 3 {
+            return out;
+        }
+        let t: Vec<f64> = self.samples.iter().map(|s| s.time_s).collect();
+        let smooth = |x: &[f64]| moving_average(&moving_average(x, &t, window_s), &t, window_s);
+        for k in 0..self.layers.count {
+            let series = |f: &dyn Fn(&LayerState) -> f64| -> Vec<f64> {
+                self.samples.iter().map(|s| f(&s.layers[k].state)).collect()
+            };
+            let p = smooth(&series(&|l| l.pore_pressure_pa));
+            let sv = smooth(&series(&|l| l.vertical_effective_stress_pa));
+            let sh = smooth(&series(&|l| l.horizontal_effective_stress_pa));
+            let r = self.samples[0].layers[k].state;
+            for (i, s) in out.samples.iter_mut().enumerate() {
+                let l = &mut s.layers[k];
+                l.state.pore_pressure_pa = p[i];
+                l.state.vertical_effective_stress_pa = sv[i];
+                l.state.horizontal_effective_stress_pa = sh[i];
+                l.excess_pore_pressure_pa = p[i] - r.pore_pressure_pa;
+                l.pore_pressure_ratio = (r.vertical_effective_stress_pa > 0.0)
+                    .then(|| l.excess_pore_pressure_pa / r.vertical_effective_stress_pa);
+            }
+        }
+        out
+    }
+
     /// Laboratory x acceleration of layer `k` at every record (m/s^2): centred differences of
     /// its velocity (one-sided at the ends); empty for fewer than two records.
     pub fn layer_acceleration_m_s2(&self, k: usize) -> Vec<f64> {
@@ -695,6 +731,33 @@ pub struct ShakingSummary {
     pub final_settlement_m: f64,
     /// Surface-to-base spectral ratio of the laboratory accelerations.
     pub spectral_ratio: Option<SpectralRatio>,
+}
+
+/// Centred moving average of `x` (samples at increasing times `t`) over the records within
+/// +-`window_s` / 2 of each; O(n) with running sums, non-finite values left out.
+fn moving_average(x: &[f64], t: &[f64], window_s: f64) -> Vec<f64> {
+    let n = x.len();
+    let (mut lo, mut hi) = (0usize, 0usize);
+    let (mut sum, mut count) = (0.0, 0usize);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        while hi < n && t[hi] <= t[i] + 0.5 * window_s {
+            if x[hi].is_finite() {
+                sum += x[hi];
+                count += 1;
+            }
+            hi += 1;
+        }
+        while t[lo] < t[i] - 0.5 * window_s {
+            if x[lo].is_finite() {
+                sum -= x[lo];
+                count -= 1;
+            }
+            lo += 1;
+        }
+        out.push(if count > 0 { sum / count as f64 } else { x[i] });
+    }
+    out
 }
 
 /// Options of [`spectral_ratio`].
