@@ -546,3 +546,26 @@ fn a_signalled_run_stops_with_a_checkpoint_and_resumes_to_identical_files() {
     assert!(!o.status.success());
     no_panic(&String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn check_of_the_default_shows_whether_it_can_liquefy() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = quicksand()
+        .env("QUICKSAND_BENCH_JSON", dir.path().join("none.json"))
+        .args(["check"])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}");
+    for row in [
+        "K_f / (n M)",
+        "skeleton constrained modulus M",
+        "drainage time / loading period",
+        "acoustic period of the column",
+        "DEM",
+        "centrifuge g-level N",
+        "prototype thickness N H",
+    ] {
+        assert!(out.contains(row), "missing {row}: {out}");
+    }
+}

@@ -63,11 +63,28 @@ pub struct CoupledReport {
     pub wall_s: f64,
     /// Million lattice-cell updates per second, counting all cells.
     pub mlups: f64,
+    /// Wall-clock time of the stepping by part (s): fluid, coupling and grains from the model,
+    /// output the records and files written during the stepping.
+    pub time_breakdown_s: TimeBreakdown,
     /// Per-run values of a shaking run (`[shaking]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shaking: Option<quicksand_soil::layers::ShakingSummary>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
+}
+
+/// Where the stepping's wall-clock time went (s).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct TimeBreakdown {
+    /// Fluid steps and stability guard.
+    pub fluid_s: f64,
+    /// Grain-to-lattice mapping and lattice-to-grain loads.
+    pub coupling_s: f64,
+    /// DEM sub-steps.
+    pub grains_s: f64,
+    /// Records, VTK files and checkpoints written during the stepping, and the shaking job's
+    /// layer measurements.
+    pub output_s: f64,
 }
 
 #[derive(Serialize)]
@@ -329,6 +346,7 @@ pub fn run_coupled_with(
     };
     let checkpoint_every = scenario.run.checkpoint_every_steps;
     let mut stepping_s = 0.0;
+    let mut output_s = 0.0;
     let mut step = start;
     while step < total {
         let ts = Instant::now();
@@ -345,6 +363,7 @@ pub fn run_coupled_with(
             })?,
         }
         stepping_s += ts.elapsed().as_secs_f64();
+        let to = Instant::now();
         step += pair;
         if due(scenario.run.csv_every_steps, step) || step == total {
             record(&model, &mut summary_csv, &mut grains_csv)?;
@@ -359,6 +378,7 @@ pub fn run_coupled_with(
                 None => State::Coupled(Box::new(model.snapshot())),
             })?;
         }
+        output_s += to.elapsed().as_secs_f64();
         progress(step, total);
         if stop && step < total {
             return Err(interrupted(out, step));
@@ -373,7 +393,23 @@ pub fn run_coupled_with(
     list_checkpoints(out, &mut files);
     files.push("summary.json".to_string());
     let cells = model.lattice().dims().cells() as f64;
+    let t = model.step_times();
+    let time_breakdown_s = TimeBreakdown {
+        fluid_s: t.fluid_s,
+        coupling_s: t.coupling_s,
+        grains_s: t.grains_s,
+        // The shaking job's layer records happen inside its step, outside the model's parts.
+        output_s: output_s + (stepping_s - t.fluid_s - t.coupling_s - t.grains_s).max(0.0),
+    };
+    tracing::info!(
+        "time: fluid {:.1} s, coupling {:.1} s, grains {:.1} s, output {:.1} s",
+        time_breakdown_s.fluid_s,
+        time_breakdown_s.coupling_s,
+        time_breakdown_s.grains_s,
+        time_breakdown_s.output_s
+    );
     let report = CoupledReport {
+        time_breakdown_s,
         final_state: model.fluid_summary(),
         grains: model.grains().particles().len(),
         dem_sub_steps: model.sub_steps(),

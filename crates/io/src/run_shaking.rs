@@ -210,29 +210,7 @@ impl ShakingRun {
         let duration = excitation.duration_s();
         let schedule = Schedule::from_durations(units.dt_s, sh.rest_s, duration, 0.0)
             .map_err(|e| soil_err("shaking", e))?;
-        let gs = scenario
-            .grains
-            .as_ref()
-            .expect("a shaking run has [grains]");
-        let gravity = gs.gravity_m_s2.iter().map(|g| g * g).sum::<f64>().sqrt();
-        let period = dominant_period_s(&excitation);
-        let column = column_numbers(&ColumnInputs {
-            porosity: stats.porosity,
-            coordination: stats.coordination.max(1e-3),
-            d50_m: stats.d50_m,
-            thickness_m: stats.surface_height_m - stats.base_level_m,
-            fluid_column_height_m: top - stats.base_level_m,
-            grain_density_kg_m3: gs.density_kg_m3,
-            grain_shear_modulus_pa: gs.youngs_modulus_pa / (2.0 * (1.0 + gs.poisson_ratio)),
-            grain_poisson_ratio: gs.poisson_ratio.max(0.0),
-            gravity_m_s2: gravity,
-            fluid_density_kg_m3: units.density_kg_m3,
-            fluid_kinematic_viscosity_m2_s: scenario.fluid.kinematic_viscosity_m2_s,
-            fluid_sound_speed_m_s: units.dx_m / units.dt_s / 3f64.sqrt(),
-            earth_pressure_coefficient: 0.5,
-            loading_period_s: period,
-        })
-        .map_err(|e| soil_err("shaking", e))?;
+        let column = column_for(scenario, origin, &units, &stats, top, &excitation)?;
         let prepared = excitation
             .prepared()
             .map_err(|e| soil_err("shaking.excitation", e))?;
@@ -255,6 +233,7 @@ impl ShakingRun {
             sh.profile_times_s.clone()
         };
         let nyquist = 0.5 / (sh.record_every_steps as f64 * units.dt_s);
+        let period = dominant_period_s(&excitation);
         let spectral = SpectralOptions::band(0.1 / period, (10.0 / period).min(nyquist));
         let g_level = scenario.centrifuge.map_or(1.0, |c| c.g_level);
         Ok(Self {
@@ -468,9 +447,46 @@ impl ShakingRun {
     }
 }
 
+/// The stiffness and drainage numbers of `scenario`'s column for the deposit `stats` under a
+/// lattice of height `top_m` (`quicksand_soil::column`; K0 = 0.5).
+pub fn column_for(
+    scenario: &Scenario,
+    origin: &str,
+    units: &quicksand_units::LatticeUnits,
+    stats: &DepositStats,
+    top_m: f64,
+    excitation: &quicksand_soil::excitation::Excitation,
+) -> Result<ColumnNumbers, IoError> {
+    let gs = scenario.grains.as_ref().ok_or_else(|| IoError::Scenario {
+        path: origin.to_string(),
+        message: "a shaking run needs a [grains] section".into(),
+    })?;
+    let gravity = gs.gravity_m_s2.iter().map(|g| g * g).sum::<f64>().sqrt();
+    column_numbers(&ColumnInputs {
+        porosity: stats.porosity,
+        coordination: stats.coordination.max(1e-3),
+        d50_m: stats.d50_m,
+        thickness_m: stats.surface_height_m - stats.base_level_m,
+        fluid_column_height_m: top_m - stats.base_level_m,
+        grain_density_kg_m3: gs.density_kg_m3,
+        grain_shear_modulus_pa: gs.youngs_modulus_pa / (2.0 * (1.0 + gs.poisson_ratio)),
+        grain_poisson_ratio: gs.poisson_ratio.max(0.0),
+        gravity_m_s2: gravity,
+        fluid_density_kg_m3: units.density_kg_m3,
+        fluid_kinematic_viscosity_m2_s: scenario.fluid.kinematic_viscosity_m2_s,
+        fluid_sound_speed_m_s: units.dx_m / units.dt_s / 3f64.sqrt(),
+        earth_pressure_coefficient: 0.5,
+        loading_period_s: dominant_period_s(excitation),
+    })
+    .map_err(|e| IoError::Scenario {
+        path: origin.to_string(),
+        message: format!("shaking: {e}"),
+    })
+}
+
 /// The period of the dominant component: the largest-amplitude sine, or, for a record, the
 /// duration over the number of zero crossings halved.
-fn dominant_period_s(e: &quicksand_soil::excitation::Excitation) -> f64 {
+pub fn dominant_period_s(e: &quicksand_soil::excitation::Excitation) -> f64 {
     use quicksand_soil::excitation::Excitation;
     match e {
         Excitation::Sines { components, .. } => components
@@ -486,7 +502,10 @@ fn dominant_period_s(e: &quicksand_soil::excitation::Excitation) -> f64 {
 }
 
 /// Largest |base velocity| over the shaking, sampled at 2,000 points.
-fn peak_velocity_m_s(e: &quicksand_soil::excitation::PreparedExcitation, duration_s: f64) -> f64 {
+pub fn peak_velocity_m_s(
+    e: &quicksand_soil::excitation::PreparedExcitation,
+    duration_s: f64,
+) -> f64 {
     (0..=2000)
         .map(|k| e.state(duration_s * k as f64 / 2000.0).1.abs())
         .fold(0.0, f64::max)

@@ -330,6 +330,65 @@ impl Scenario {
     }
 }
 
+/// Porosity and coordination a `[deposit]` settles to, interpolated linearly in the deposition
+/// friction between the two deposits measured in docs/soil.md (section 1: 600 grains,
+/// d = 1 mm +- 10 %, submerged: n = 0.363, Z = 6.27 at friction 0; n = 0.434, Z = 4.70 at 0.5)
+/// and constant above 0.5. For `quicksand check`, before the deposit exists; the run measures
+/// the prepared deposit instead.
+pub fn expected_porosity_and_coordination(deposition_friction: f64) -> (f64, f64) {
+    let w = (deposition_friction / 0.5).clamp(0.0, 1.0);
+    (0.363 + w * (0.434 - 0.363), 6.27 + w * (4.70 - 6.27))
+}
+
+impl Scenario {
+    /// The deposit a shaking run starts from: measured from `grains.file` (read relative to
+    /// `base_dir`), or, for a `[deposit]` still to be prepared, estimated from its gradation
+    /// and deposition friction (mean grain volume, [`expected_porosity_and_coordination`]).
+    pub fn expected_deposit_stats(
+        &self,
+        origin: &str,
+        base_dir: &Path,
+        dx_m: f64,
+    ) -> Result<quicksand_soil::deposit::DepositStats, IoError> {
+        let [nx, ny, _] = self.domain.cells;
+        let (lx, ly) = (nx as f64 * dx_m, ny as f64 * dx_m);
+        let err = |e: quicksand_soil::SoilError| self.soil_err(origin, "deposit", e);
+        let Some(d) = &self.deposit else {
+            let records = self.grain_records(base_dir)?;
+            return deposit_from_records(&records, lx, ly)
+                .stats(None)
+                .map_err(err);
+        };
+        let sampler = d.gradation.sampler().map_err(err)?;
+        let mut rng = quicksand_dem::rng::SplitMix64::new(d.seed);
+        let diam = sampler.sample_diameters_m(d.grains.max(1), &mut rng);
+        let volume: f64 = diam
+            .iter()
+            .map(|d| std::f64::consts::PI / 6.0 * d * d * d)
+            .sum();
+        let d50 =
+            quicksand_soil::gradation::mass_percentile_diameter_m(&diam, 50.0).unwrap_or(diam[0]);
+        let (n, z) = expected_porosity_and_coordination(d.friction);
+        let (lo, hi) = sampler.diameter_range_m();
+        let base = if d.rough_base { 0.5 * (lo + hi) } else { 0.0 };
+        let surface = base + volume / (lx * ly * (1.0 - n));
+        Ok(quicksand_soil::deposit::DepositStats {
+            free_grains: d.grains,
+            fixed_grains: 0,
+            median_diameter_m: d50,
+            d50_m: d50,
+            base_level_m: base,
+            surface_height_m: surface,
+            top_m: surface + 0.5 * hi,
+            bulk_slab_m: (base, surface),
+            porosity: n,
+            void_ratio: n / (1.0 - n),
+            relative_density: None,
+            coordination: z,
+        })
+    }
+}
+
 fn glam_len(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }

@@ -22,6 +22,27 @@ fn the_default_shaking_scenario_is_runnable_without_warnings() {
 }
 
 #[test]
+fn a_shaking_run_too_short_for_its_shaking_or_with_the_wrong_gravity_is_refused() {
+    let r = check(&DEFAULT_SCENARIO.replace("steps = 50000", "steps = 1000"));
+    assert!(keys(&r).contains(&"run.steps"), "{:?}", r.problems);
+    let r = check(&DEFAULT_SCENARIO.replace("-490.3325", "-9.81"));
+    assert!(
+        keys(&r).contains(&"grains.gravity_m_s2"),
+        "{:?}",
+        r.problems
+    );
+    let r = check(&DEFAULT_SCENARIO.replace("cells = [36, 36, 84]", "cells = [36, 36, 50]"));
+    assert!(keys(&r).contains(&"domain.cells"), "{:?}", r.problems);
+    let r = check(&DEFAULT_SCENARIO.replace("sound_speed_m_s = 30.0", "sound_speed_m_s = 5.0"));
+    assert!(r.runnable(), "{:?}", r.problems);
+    assert!(
+        r.warnings.iter().any(|w| w.message.contains("K_f / (n M)")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+#[test]
 fn the_fluid_example_is_runnable_without_warnings() {
     let r = check(FLUID_EXAMPLE);
     assert!(r.runnable(), "{:?}", r.problems);
@@ -256,25 +277,6 @@ lubrication = { cutoff_cells = 0.667, min_gap_cells = 0.05 }
 kind = "pressure_slab"
 z_min_m = 0.0
 z_max_m = 1e-4
-[deposit]
-grains = 10
-gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }
-seed = 3
-friction = 0.4
-settling = "dry"
-rough_base = false
-level_height_m = 1e-2
-max_void_ratio = 0.9
-min_void_ratio = 0.6
-[shaking]
-excitation = { kind = "sine", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }
-rest_s = 0.001
-layer_thickness_m = 2e-3
-record_every_steps = 10
-profile_times_s = [0.0, 0.5]
-pore_pressure_window_s = 0.001
-[centrifuge]
-g_level = 50.0
 "#;
     // The grain file the scenario names, written where the check will look for it.
     let dir = tempfile::tempdir().unwrap();
@@ -295,19 +297,51 @@ g_level = 50.0
         .replace("sound_speed_m_s = 0.5", "tau = 0.8")
         .replace("{ kind = \"trt\", magic = 0.25 }", "{ kind = \"bgk\" }"),
         full.replace("sound_speed_m_s = 0.5", "dt_s = 1e-4"),
-        full.replace(
-            "{ kind = \"uniform\", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }",
-            "{ kind = \"sieve\", basis = \"mass\", points = [{ diameter_m = 0.5e-3, percent_passing = 0.0 }, { diameter_m = 1e-3, percent_passing = 100.0 }] }",
+    ];
+    // The soil sections, on the default shaking scenario (they need a consistent column), with
+    // every optional key and each variant; the record variant reads a motion file.
+    let at2 = dir.path().join("motion.at2");
+    std::fs::write(
+        &at2,
+        "PEER NGA STRONG MOTION DATABASE RECORD\nTEST\nACCELERATION TIME SERIES IN UNITS OF G\n\
+         NPTS=    4, DT=   .0050 SEC\n0.0 0.01 -0.01 0.0\n",
+    )
+    .unwrap();
+    let soil = DEFAULT_SCENARIO
+        .replace(
+            "friction = 0.5                     # loose",
+            "friction = 0.5\nseed = 3\nsettling = \"submerged\"\nrough_base = true\n\
+             level_height_m = 1.0\nmax_void_ratio = 0.9\nmin_void_ratio = 0.6\n# loose",
         )
         .replace(
-            "{ kind = \"sine\", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }",
-            "{ kind = \"sines\", components = [{ amplitude_g = 0.1, frequency_hz = 2.0, phase_rad = 0.0 }], duration_s = 2.0, ramp_up_s = 0.5, ramp_down_s = 0.5 }",
-        ),
-        full.replace(
-            "{ kind = \"sine\", amplitude_g = 0.1, frequency_hz = 2.0, cycles = 4, ramp_up_cycles = 1, ramp_down_cycles = 1 }",
-            "{ kind = \"record\", file = \"motion.at2\", format = \"at2\", scale = 1.0, baseline_correction = true }",
-        ),
-    ];
+            "cycles = 5 }",
+            "cycles = 5, ramp_up_cycles = 1, ramp_down_cycles = 1 }\nrecord_every_steps = 10\n\
+             profile_times_s = [0.0, 0.05]\npore_pressure_window_s = 0.001",
+        );
+    let sine = "{ kind = \"sine\", amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5, ramp_up_cycles = 1, ramp_down_cycles = 1 }";
+    assert!(soil.contains(sine) && soil.contains("seed = 3"));
+    let docs = [
+        docs.to_vec(),
+        vec![
+            soil.clone(),
+            soil.replace(
+                "{ kind = \"uniform\", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }",
+                "{ kind = \"sieve\", basis = \"mass\", points = [{ diameter_m = 0.9e-3, percent_passing = 0.0 }, { diameter_m = 1.1e-3, percent_passing = 100.0 }] }",
+            )
+            .replace(
+                sine,
+                "{ kind = \"sines\", components = [{ amplitude_g = 0.3, frequency_hz = 2.0, phase_rad = 0.0 }], duration_s = 0.5, ramp_up_s = 0.1, ramp_down_s = 0.1 }",
+            ),
+            soil.replace(
+                sine,
+                &format!(
+                    "{{ kind = \"record\", file = {:?}, format = \"at2\", scale = 1.0, baseline_correction = true }}",
+                    at2.display().to_string()
+                ),
+            ),
+        ],
+    ]
+    .concat();
     for d in &docs {
         Scenario::parse(d, "full").unwrap();
         let r = check(d);

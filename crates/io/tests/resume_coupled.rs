@@ -52,6 +52,7 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
             v["wall_s"] = 0.into();
             v["mlups"] = 0.into();
+            v["time_breakdown_s"] = 0.into();
             bytes = serde_json::to_vec_pretty(&v).unwrap();
         }
         out.insert(name, bytes);

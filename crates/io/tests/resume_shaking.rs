@@ -58,6 +58,7 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 let mut v = json(&bytes);
                 v["wall_s"] = 0.into();
                 v["mlups"] = 0.into();
+                v["time_breakdown_s"] = 0.into();
                 bytes = serde_json::to_vec_pretty(&v).unwrap();
             }
             "deposit.json" => {

@@ -89,6 +89,20 @@ pub struct CoupledModel {
     initial_mass: f64,
     fluid_body_force_n_m3: DVec3,
     base_acceleration_m_s2: DVec3,
+    times: StepTimes,
+}
+
+/// Wall-clock time spent in the parts of [`CoupledModel::step`] since the model was built (s).
+/// Timings only: they never feed back into the state.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StepTimes {
+    /// Fluid steps (the lattice kernel, moving-body links included) and the stability guard.
+    pub fluid_s: f64,
+    /// Grains to lattice (mapping, covering and uncovering nodes) and lattice to grains (loads,
+    /// buoyancy, base-frame and lubrication forces).
+    pub coupling_s: f64,
+    /// The DEM sub-steps.
+    pub grains_s: f64,
 }
 
 impl CoupledModel {
@@ -128,6 +142,7 @@ impl CoupledModel {
             initial_mass: 0.0,
             fluid_body_force_n_m3: DVec3::ZERO,
             base_acceleration_m_s2: DVec3::ZERO,
+            times: StepTimes::default(),
         };
         model
             .mex
@@ -138,10 +153,12 @@ impl CoupledModel {
 
     /// Advances one coupled step (two fluid steps and the DEM sub-steps that cover them).
     pub fn step(&mut self) -> Result<(), CoupledError> {
+        let t0 = std::time::Instant::now();
         if self.lattice.steps() > 0 {
             self.mex
                 .prepare(&mut self.lattice, self.grains.particles())?;
         }
+        let t1 = std::time::Instant::now();
         for _ in 0..FLUID_STEPS_PER_COUPLING {
             self.lattice.step();
             if self.lattice.steps() % self.settings.guard_every.max(1) == 0 {
@@ -149,6 +166,7 @@ impl CoupledModel {
                     .map_err(|e| CoupledError::Fluid(SimError::Fluid(e)))?;
             }
         }
+        let t2 = std::time::Instant::now();
         self.loads = self.mex.loads(&self.lattice);
         let rho_f = self.mex.grid().units.density_kg_m3;
         let g = self.grains.config().gravity_m_s2;
@@ -174,8 +192,18 @@ impl CoupledModel {
             p.external_force_n[i] = l.force_n + b + close - p.mass_kg[i] * a_base;
             p.external_torque_n_m[i] = l.torque_n_m;
         }
+        let t3 = std::time::Instant::now();
         self.grains.run(self.sub_steps);
+        let t4 = std::time::Instant::now();
+        self.times.coupling_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
+        self.times.fluid_s += (t2 - t1).as_secs_f64();
+        self.times.grains_s += (t4 - t3).as_secs_f64();
         Ok(())
+    }
+
+    /// Wall-clock time spent in the parts of the step so far.
+    pub fn step_times(&self) -> StepTimes {
+        self.times
     }
 
     /// Sets the fluid's body-force density (N/m^3), e.g. a mean pressure gradient.

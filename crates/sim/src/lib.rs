@@ -11,7 +11,8 @@ mod coupling_method;
 mod fluid;
 
 pub use coupled::{
-    CoupledError, CoupledModel, CoupledSettings, CoupledSnapshot, FLUID_STEPS_PER_COUPLING,
+    CoupledError, CoupledModel, CoupledSettings, CoupledSnapshot, StepTimes,
+    FLUID_STEPS_PER_COUPLING,
 };
 pub use coupling_method::{Coupler, CouplingMethod};
 pub use fluid::{fluid_summary, FluidModel, FluidSnapshot, FluidSummary, SimError};
