@@ -752,14 +752,25 @@ impl Rules<'_> {
         let Some(gs) = &s.grains else {
             return Vec::new();
         };
-        if let Some(d) = &s.deposit {
-            return vec![crate::cost::quantity(
+        if let Some(dep) = &s.deposit {
+            let Ok(sampler) = dep.gradation.sampler() else {
+                self.problem(
+                    "deposit.gradation",
+                    None,
+                    "not a valid grain-size distribution".into(),
+                );
+                return Vec::new();
+            };
+            let r_min = 0.5 * sampler.diameter_range_m().0;
+            let mut rows = vec![crate::cost::quantity(
                 "grains to prepare ([deposit])",
-                Some(d.grains as f64),
+                Some(dep.grains as f64),
                 "-",
                 None,
                 "",
             )];
+            rows.extend(dem_rows(gs, d, r_min, gs.density_kg_m3));
+            return rows;
         }
         let base = Path::new(self.origin)
             .parent()
@@ -803,54 +814,19 @@ impl Rules<'_> {
                     .into(),
             );
         }
-        let material = quicksand_dem::Material {
-            density_kg_m3: gs.density_kg_m3,
-            youngs_modulus_pa: gs.youngs_modulus_pa,
-            poisson_ratio: gs.poisson_ratio,
-        };
         let rho_min = records
             .iter()
             .filter_map(|r| r.density_kg_m3)
             .fold(gs.density_kg_m3, f64::min);
-        let t_r = quicksand_dem::Material {
-            density_kg_m3: rho_min,
-            ..material
-        }
-        .rayleigh_time_s(r_min);
-        let interval = 2.0 * u.dt_s;
-        let dt = gs.time_step_s.unwrap_or(0.2 * t_r).min(interval);
-        let sub_steps = (interval / dt * (1.0 - 1e-12)).ceil().max(1.0);
-        vec![
-            crate::cost::quantity("grains", Some(records.len() as f64), "-", None, ""),
-            crate::cost::quantity(
-                "smallest grain radius",
-                Some(r_min),
-                "m",
-                Some(r_min / u.dx_m),
-                "dx",
-            ),
-            crate::cost::quantity(
-                "DEM Rayleigh time (smallest grain)",
-                Some(t_r),
-                "s",
-                Some(t_r / u.dt_s),
-                "dt",
-            ),
-            crate::cost::quantity(
-                "DEM time step used",
-                Some(interval / sub_steps),
-                "s",
-                Some(interval / sub_steps / u.dt_s),
-                "dt",
-            ),
-            crate::cost::quantity(
-                "DEM sub-steps per coupled step (2 dt)",
-                Some(sub_steps),
-                "-",
-                None,
-                "",
-            ),
-        ]
+        let mut rows = vec![crate::cost::quantity(
+            "grains",
+            Some(records.len() as f64),
+            "-",
+            None,
+            "",
+        )];
+        rows.extend(dem_rows(gs, d, r_min, rho_min));
+        rows
     }
 
     /// The rows and checks of a shaking run (`[deposit]`, `[shaking]`, `[centrifuge]`): the
@@ -1381,4 +1357,55 @@ impl Rules<'_> {
             }
         }
     }
+}
+
+/// The DEM rows of the derived table for the smallest grain radius `r_min` (m) and the lightest
+/// grain density `rho_min` (kg/m^3): smallest radius, Rayleigh time, the DEM step used and the
+/// sub-steps per coupled step.
+fn dem_rows(
+    gs: &crate::coupled_scenario::GrainsSection,
+    d: &DerivedFluid,
+    r_min: f64,
+    rho_min: f64,
+) -> Vec<Quantity> {
+    let u = d.units;
+    let t_r = quicksand_dem::Material {
+        density_kg_m3: rho_min,
+        youngs_modulus_pa: gs.youngs_modulus_pa,
+        poisson_ratio: gs.poisson_ratio,
+    }
+    .rayleigh_time_s(r_min);
+    let interval = 2.0 * u.dt_s;
+    let dt = gs.time_step_s.unwrap_or(0.2 * t_r).min(interval);
+    let sub_steps = (interval / dt * (1.0 - 1e-12)).ceil().max(1.0);
+    vec![
+        crate::cost::quantity(
+            "smallest grain radius",
+            Some(r_min),
+            "m",
+            Some(r_min / u.dx_m),
+            "dx",
+        ),
+        crate::cost::quantity(
+            "DEM Rayleigh time (smallest grain)",
+            Some(t_r),
+            "s",
+            Some(t_r / u.dt_s),
+            "dt",
+        ),
+        crate::cost::quantity(
+            "DEM time step used",
+            Some(interval / sub_steps),
+            "s",
+            Some(interval / sub_steps / u.dt_s),
+            "dt",
+        ),
+        crate::cost::quantity(
+            "DEM sub-steps per coupled step (2 dt)",
+            Some(sub_steps),
+            "-",
+            None,
+            "",
+        ),
+    ]
 }
