@@ -431,7 +431,17 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         let mut uncovered = Vec::new();
         let mut covered = Vec::new();
         let mut changes = Vec::new();
-        for c in 0..d.cells() {
+        // A step pair changes few cells: skip blocks whose owners are unchanged (a memcmp).
+        const BLOCK: usize = 256;
+        let changed = self
+            .owner
+            .chunks(BLOCK)
+            .zip(cover.chunks(BLOCK))
+            .enumerate()
+            .filter(|(_, (a, b))| a != b)
+            .flat_map(|(k, (a, _))| k * BLOCK..k * BLOCK + a.len())
+            .collect::<Vec<_>>();
+        for c in changed {
             let (old, new) = (self.owner[c], cover[c]);
             if old == new || (old == NO_BODY && self.flags[c] != 0) {
                 continue;

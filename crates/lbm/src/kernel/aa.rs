@@ -132,32 +132,103 @@ fn solid_offset<T: Real>(ctx: &Ctx<'_, T>, c: u32, row: u32) -> usize {
     ctx.layout.row(row as usize) + (c - row * ctx.dims.nx as u32) as usize
 }
 
-/// Bounce-back from a moving body (Ladd 1994) on one link: the population arriving from the body
-/// is the one sent towards it plus 6 w_i (e_i . u_b), u_b the surface velocity at the link
-/// midpoint; the momentum of the round trip goes to the body's row slot (`link_force`). Reads
-/// the value at `from`, writes the bounced one to `to`.
+/// Body links per segment of a row's odd step: the stack buffer that carries each link's
+/// correction and lever geometry from [`moving_before`] to [`moving_after`] (16 KiB).
+const LINK_SEGMENT: usize = 512;
+
+/// How many links ahead [`moving_before`] prefetches the slots of.
+const LINK_PREFETCH: usize = 8;
+
+/// Bounce-back from a moving body (Ladd 1994), first half, before the vector path: on each link
+/// the population arriving from the body is the one the fluid cell sent towards it in the even
+/// step plus 6 w_i (e_i . u_b), u_b the surface velocity at the link midpoint.
+///
+/// The momentum of both round trips of the pair (`link_force`, Wen et al. 2014) is summed here
+/// except the part carried by the population the odd step sends, which [`moving_after`] adds
+/// from `buf`: per link the correction and r x (-e_i), r the lever arm. With the link's
+/// populations v1 (even step) and v2 (odd step) and c the correction, the two link forces sum to
+/// -e_i (2 v1 + 2 c) + 2 c u_b + (-e_i) 2 v2, and the mass the corrections inject to 2 c.
 ///
 /// # Safety
-/// `from` and `to` are this link's slots (see [`ObstacleLink`](crate::kernel::plan::ObstacleLink)).
+/// The slots of every link are its own (see
+/// [`ObstacleLink`](crate::kernel::plan::ObstacleLink)); `links.len() <= LINK_SEGMENT`.
 #[inline(always)]
-unsafe fn body_link<T: Real, S: Stencil<Q>, const Q: usize>(
+unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
     ctx: &Ctx<'_, T>,
-    l: &crate::kernel::plan::BodyLink,
+    links: &[crate::kernel::plan::BodyLink],
     y: usize,
     z: usize,
+    row: usize,
     sums: &mut [[f64; 7]],
-    from: usize,
-    to: usize,
+    buf: &mut [std::mem::MaybeUninit<[f64; 4]>; LINK_SEGMENT],
 ) {
-    let i = l.dir as usize;
-    let e = S::E[i];
-    let back = [-e[0], -e[1], -e[2]];
-    let (u, arm) = ctx.bodies.link_velocity(l.body, [l.x as usize, y, z], back);
-    let corr = 6.0 * S::W[i] * dot(e, u);
-    let v = (*ctx.pops.add(from)).to_f64();
-    *ctx.pops.add(to) = T::from_f64(v + corr);
-    if let Some(sum) = sums.get_mut(l.slot as usize) {
-        add_load(sum, link_force(back, v, -corr, u), arm, corr);
+    let (yf, zf) = (y as f64, z as f64);
+    for (k, (l, slot)) in links.iter().zip(buf.iter_mut()).enumerate() {
+        // Both slots of a link are usually outside the cache (the solid's in another row):
+        // fetch those of a link a few places ahead so that the misses overlap.
+        if let Some(a) = links.get(k + LINK_PREFETCH) {
+            let i = a.dir as usize;
+            prefetch(ctx.pops.wrapping_add(i * ctx.stride + row + a.x as usize));
+            prefetch(
+                ctx.pops
+                    .wrapping_add(S::OPP[i] * ctx.stride + solid_offset(ctx, a.solid, a.solid_row)),
+            );
+        }
+        let i = l.dir as usize;
+        let e = S::E[i];
+        let back = [-e[0], -e[1], -e[2]].map(|v| v as f64);
+        let p = [
+            l.x as f64 + 0.5 * back[0],
+            yf + 0.5 * back[1],
+            zf + 0.5 * back[2],
+        ];
+        let (u, arm) = ctx.bodies.motion[l.body as usize].surface_velocity(p, &ctx.bodies.periods);
+        let corr = 6.0 * S::W[i] * dot(e, u);
+        let from = i * ctx.stride + row + l.x as usize;
+        let to = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
+        let v = (*ctx.pops.add(from)).to_f64();
+        *ctx.pops.add(to) = T::from_f64(v + corr);
+        let g = cross(arm, back);
+        slot.write([corr, g[0], g[1], g[2]]);
+        if let Some(sum) = sums.get_mut(l.slot as usize) {
+            let s = 2.0 * v + 2.0 * corr;
+            let c2 = 2.0 * corr;
+            let f = [0, 1, 2].map(|a| back[a] * s + u[a] * c2);
+            add_load(sum, f, arm, c2);
+        }
+    }
+}
+
+/// Second half of [`moving_before`], after the vector path: bounces the population the odd step
+/// sent into the body back with the same correction and adds its momentum.
+///
+/// # Safety
+/// As [`moving_before`], for the same links and the buffer it filled.
+#[inline(always)]
+unsafe fn moving_after<T: Real, S: Stencil<Q>, const Q: usize>(
+    ctx: &Ctx<'_, T>,
+    links: &[crate::kernel::plan::BodyLink],
+    row: usize,
+    sums: &mut [[f64; 7]],
+    buf: &[std::mem::MaybeUninit<[f64; 4]>; LINK_SEGMENT],
+) {
+    for (l, slot) in links.iter().zip(buf.iter()) {
+        let [corr, g0, g1, g2] = slot.assume_init();
+        let i = l.dir as usize;
+        let e = S::E[i];
+        let to = i * ctx.stride + row + l.x as usize;
+        let from = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
+        let v = (*ctx.pops.add(from)).to_f64();
+        *ctx.pops.add(to) = T::from_f64(v + corr);
+        if let Some(sum) = sums.get_mut(l.slot as usize) {
+            let s = 2.0 * v;
+            sum[0] -= e[0] as f64 * s;
+            sum[1] -= e[1] as f64 * s;
+            sum[2] -= e[2] as f64 * s;
+            sum[3] += g0 * s;
+            sum[4] += g1 * s;
+            sum[5] += g2 * s;
+        }
     }
 }
 
@@ -385,50 +456,53 @@ pub unsafe fn odd_row<T: Real, S: Stencil<Q>, const Q: usize, const W: usize>(
             let solid = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
             *ctx.pops.add(solid) = *ctx.pops.add(i * ctx.stride + row + l.x as usize);
         }
-        // Bounce-back from a moving body (Ladd 1994): the population arriving from the body is
-        // the one sent towards it plus 6 w_i (e_i . u_b), u_b the surface velocity at the link
-        // midpoint; the momentum of the round trip goes to the body (`link_force`).
-        for l in &row_plan.moving {
-            let i = l.dir as usize;
-            let solid = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
-            body_link::<T, S, Q>(
-                ctx,
-                l,
-                y,
-                z,
-                sums,
-                i * ctx.stride + row + l.x as usize,
-                solid,
-            );
-        }
-        for &[s, e] in &row_plan.interior {
-            chunks::<T, S, Q, W>(
-                ctx.pops,
-                &rd,
-                &wr,
-                s as usize,
-                e as usize,
-                &ctx.params,
-                seam,
-            );
+        // Bounce-back from a moving body (Ladd 1994) around the vector path, in segments of
+        // whole cells whose links fit the stack buffer (`moving_before`, `moving_after`).
+        let moving = &row_plan.moving;
+        let mut buf = [std::mem::MaybeUninit::<[f64; 4]>::uninit(); LINK_SEGMENT];
+        let (mut k0, mut x0, mut run) = (0usize, 0u32, 0usize);
+        loop {
+            let (k1, x1) = if moving.len() - k0 <= LINK_SEGMENT {
+                (moving.len(), dims.nx as u32)
+            } else {
+                // Cut before the first link of the cell that would not fit (a cell has fewer
+                // than Q links, so the segment is never empty).
+                let mut k1 = k0 + LINK_SEGMENT;
+                while moving[k1 - 1].x == moving[k1].x {
+                    k1 -= 1;
+                }
+                (k1, moving[k1].x)
+            };
+            let seg = &moving[k0..k1];
+            moving_before::<T, S, Q>(ctx, seg, y, z, row, sums, &mut buf);
+            let runs = &row_plan.interior;
+            while run < runs.len() && runs[run][0] < x1 {
+                let [s, e] = runs[run];
+                let (s, e) = (s.max(x0), e.min(x1));
+                chunks::<T, S, Q, W>(
+                    ctx.pops,
+                    &rd,
+                    &wr,
+                    s as usize,
+                    e as usize,
+                    &ctx.params,
+                    seam,
+                );
+                if runs[run][1] > x1 {
+                    break;
+                }
+                run += 1;
+            }
+            moving_after::<T, S, Q>(ctx, seg, row, sums, &buf);
+            if k1 == moving.len() {
+                break;
+            }
+            (k0, x0) = (k1, x1);
         }
         for l in &row_plan.obstacle {
             let i = l.dir as usize;
             let solid = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
             *ctx.pops.add(i * ctx.stride + row + l.x as usize) = *ctx.pops.add(solid);
-        }
-        for l in &row_plan.moving {
-            let i = l.dir as usize;
-            let solid = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
-            body_link::<T, S, Q>(
-                ctx,
-                l,
-                y,
-                z,
-                sums,
-                solid,
-                i * ctx.stride + row + l.x as usize,
-            );
         }
     }
     for &x in &row_plan.boundary {
@@ -578,6 +652,9 @@ fn close_pressure_shifted<T: Real, S: Stencil<Q>, const Q: usize>(
 ///
 /// # Safety
 /// As [`even_row`].
+// Inlined into the dispatched row functions, so that the collision's mul_add compiles to FMA
+// instructions rather than calls to the software fma.
+#[inline(always)]
 unsafe fn even_cell_general<T: Real, S: Stencil<Q>, const Q: usize>(
     ctx: &Ctx<'_, T>,
     x: usize,
@@ -652,6 +729,9 @@ fn dot(e: [i32; 3], u: [f64; 3]) -> f64 {
 ///
 /// # Safety
 /// As [`odd_row`].
+// Inlined into the dispatched row functions, so that the collision's mul_add compiles to FMA
+// instructions rather than calls to the software fma.
+#[inline(always)]
 unsafe fn odd_cell_general<T: Real, S: Stencil<Q>, const Q: usize>(
     ctx: &Ctx<'_, T>,
     x: usize,

@@ -97,7 +97,12 @@ impl RowPlan {
     ) {
         let (y, z) = (r % dims.ny, r / dims.ny);
         self.bodies.clear();
-        self.bodies.extend(self.moving.iter().map(|l| l.body));
+        // Neighbouring links mostly belong to the same body: skip repeats before the sort.
+        for l in &self.moving {
+            if self.bodies.last() != Some(&l.body) {
+                self.bodies.push(l.body);
+            }
+        }
         for &x in self.partial.iter().chain(&self.boundary) {
             let b = partial.owner(dims.index(x as usize, y, z));
             if b != NO_BODY {
