@@ -185,6 +185,32 @@ fn walls_pressure_and_obstacles_match_reference() {
     }
 }
 
+/// Resting obstacles across the periodic x seam: their links take the vector path through the
+/// ghost cells.
+#[test]
+fn obstacles_across_the_x_seam_match_reference() {
+    let dims = Dims {
+        nx: 17,
+        ny: 9,
+        nz: 8,
+    };
+    let mut faces = PERIODIC;
+    faces[4] = FaceBoundary::NoSlip;
+    faces[5] = FaceBoundary::NoSlip;
+    // A sphere centred on the seam, and a wall of cells at x = nx - 1 with holes.
+    let solid = |x: usize, y: usize, z: usize| {
+        let dx = (x as f64 + 0.5).min(17.0 - x as f64 - 0.5);
+        let sphere = dx * dx + (y as f64 - 4.0).powi(2) + (z as f64 - 3.5).powi(2) < 7.0;
+        sphere || (x == 16 && (y + z) % 3 == 0)
+    };
+    for steps in [1, 2, 5] {
+        for simd in [SimdLevel::Avx512, SimdLevel::Avx2, SimdLevel::Baseline] {
+            compare::<D3Q15, 15>(dims, faces, Collision::default(), solid, steps, simd);
+        }
+        compare::<D3Q19, 19>(dims, faces, Collision::Bgk, solid, steps, SimdLevel::Avx512);
+    }
+}
+
 #[test]
 fn all_faces_walls_match_reference() {
     let dims = Dims {

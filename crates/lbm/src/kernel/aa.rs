@@ -132,6 +132,14 @@ fn solid_offset<T: Real>(ctx: &Ctx<'_, T>, c: u32, row: u32) -> usize {
     ctx.layout.row(row as usize) + (c - row * ctx.dims.nx as u32) as usize
 }
 
+/// Memory offset the vector path reads a link's population from, `solid_offset` of its solid
+/// cell, or of the ghost cell standing for it across the periodic x seam (`seam` = -1: x = -1
+/// for a solid at x = nx - 1; 1: x = nx for a solid at x = 0).
+#[inline(always)]
+fn upstream_offset<T: Real>(ctx: &Ctx<'_, T>, c: u32, row: u32, seam: i8) -> usize {
+    solid_offset(ctx, c, row).wrapping_add_signed(seam as isize * ctx.dims.nx as isize)
+}
+
 /// Body links per segment of a row's odd step: the stack buffer that carries each link's
 /// correction and lever geometry from [`moving_before`] to [`moving_after`] (16 KiB).
 const LINK_SEGMENT: usize = 512;
@@ -169,10 +177,9 @@ unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
         if let Some(a) = links.get(k + LINK_PREFETCH) {
             let i = a.dir as usize;
             prefetch(ctx.pops.wrapping_add(i * ctx.stride + row + a.x as usize));
-            prefetch(
-                ctx.pops
-                    .wrapping_add(S::OPP[i] * ctx.stride + solid_offset(ctx, a.solid, a.solid_row)),
-            );
+            prefetch(ctx.pops.wrapping_add(
+                S::OPP[i] * ctx.stride + upstream_offset(ctx, a.solid, a.solid_row, a.seam),
+            ));
         }
         let i = l.dir as usize;
         let e = S::E[i];
@@ -185,7 +192,7 @@ unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
         let (u, arm) = ctx.bodies.motion[l.body as usize].surface_velocity(p, &ctx.bodies.periods);
         let corr = 6.0 * S::W[i] * dot(e, u);
         let from = i * ctx.stride + row + l.x as usize;
-        let to = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
+        let to = S::OPP[i] * ctx.stride + upstream_offset(ctx, l.solid, l.solid_row, l.seam);
         let v = (*ctx.pops.add(from)).to_f64();
         *ctx.pops.add(to) = T::from_f64(v + corr);
         let g = cross(arm, back);
@@ -453,7 +460,7 @@ pub unsafe fn odd_row<T: Real, S: Stencil<Q>, const Q: usize, const W: usize>(
         let row = ctx.layout.row(r);
         for l in &row_plan.obstacle {
             let i = l.dir as usize;
-            let solid = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
+            let solid = S::OPP[i] * ctx.stride + upstream_offset(ctx, l.solid, l.solid_row, l.seam);
             *ctx.pops.add(solid) = *ctx.pops.add(i * ctx.stride + row + l.x as usize);
         }
         // Bounce-back from a moving body (Ladd 1994) around the vector path, in segments of

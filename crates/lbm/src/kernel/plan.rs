@@ -25,6 +25,10 @@ pub struct ObstacleLink {
     pub solid: u32,
     /// Its row (so the kernel finds its memory offset without a division).
     pub solid_row: u32,
+    /// -1 or 1 if the link crosses the periodic x seam from x = 0 or x = nx - 1: the vector path
+    /// reads the population arriving from the obstacle from the row's ghost cell at x = -1 or
+    /// x = nx (the solid's x minus or plus nx), see [`crate::kernel::aa`]; else 0.
+    pub seam: i8,
 }
 
 /// A link from a fluid cell into a cell of a moving body, handled like an [`ObstacleLink`] with
@@ -39,6 +43,8 @@ pub struct BodyLink {
     pub solid: u32,
     /// Its row (so the kernel finds its memory offset without a division).
     pub solid_row: u32,
+    /// As [`ObstacleLink::seam`].
+    pub seam: i8,
     /// Body index.
     pub body: u32,
     /// Index of the body in the row's [`RowPlan::bodies`] (where the row sums its load).
@@ -58,8 +64,8 @@ pub struct RowPlan {
     pub obstacle: Vec<ObstacleLink>,
     /// Body links of the cells in `interior` runs.
     pub moving: Vec<BodyLink>,
-    /// Fluid cells with a link through a face or across the x seam into a solid, and partially
-    /// saturated cells (odd step, general path), as x.
+    /// Fluid cells with a link through a non-periodic face, and partially saturated cells (odd
+    /// step, general path), as x.
     pub boundary: Vec<u32>,
     /// Fluid cells with a link through a pressure face (even step, general path), as x.
     pub pressure: Vec<u32>,
@@ -198,7 +204,7 @@ fn build_row<S: Stencil<Q>, const Q: usize>(
     let mut fluid_start = None;
     let mut int_start = None;
     let mut links_obstacle: Vec<ObstacleLink> = Vec::new();
-    let mut links_moving: Vec<(u32, u8, u32, u32)> = Vec::new();
+    let mut links_moving: Vec<(u32, u8, u32, u32, i8)> = Vec::new();
     for x in 0..=dims.nx {
         let (is_fluid, is_vector, is_pressure, is_partial) = if x < dims.nx {
             let c = dims.index(x, y, z);
@@ -219,17 +225,26 @@ fn build_row<S: Stencil<Q>, const Q: usize>(
                         Some((n, wrapped)) => {
                             if flags[n] != 0 {
                                 let b = owner[n];
-                                if wrapped {
-                                    vector = false;
-                                } else if b == NO_BODY {
+                                // Across the seam the upstream x is -1 or nx (a ghost cell).
+                                let seam = if wrapped {
+                                    if (x as i64) < S::E[i][0] as i64 {
+                                        -1
+                                    } else {
+                                        1
+                                    }
+                                } else {
+                                    0
+                                };
+                                if b == NO_BODY {
                                     links_obstacle.push(ObstacleLink {
                                         x: x as u32,
                                         dir: i as u8,
                                         solid: n as u32,
                                         solid_row: (n / dims.nx) as u32,
+                                        seam,
                                     });
                                 } else {
-                                    links_moving.push((x as u32, i as u8, n as u32, b));
+                                    links_moving.push((x as u32, i as u8, n as u32, b, seam));
                                 }
                             }
                         }
@@ -247,12 +262,13 @@ fn build_row<S: Stencil<Q>, const Q: usize>(
                 let vector = vector && !is_partial;
                 if vector {
                     row.obstacle.extend_from_slice(&links_obstacle);
-                    for &(x, dir, solid, body) in &links_moving {
+                    for &(x, dir, solid, body, seam) in &links_moving {
                         row.moving.push(BodyLink {
                             x,
                             dir,
                             solid,
                             solid_row: solid / dims.nx as u32,
+                            seam,
                             body,
                             slot: 0,
                         });
@@ -354,7 +370,8 @@ impl Plan {
         let inner = |p: [usize; 3]| {
             (0..3).all(|a| {
                 let n = dims.extent(a);
-                // x: the seam counts as a boundary of the vector path even when periodic.
+                // x: links across the seam carry their ghost cell (`seam`), left to a full
+                // re-plan of the row even when periodic.
                 if a == 0 || bounded[a] {
                     p[a] >= 2 && p[a] + 2 < n
                 } else {
@@ -417,6 +434,7 @@ impl Plan {
                             dir: i as u8,
                             solid: n as u32,
                             solid_row: (n / dims.nx) as u32,
+                            seam: 0,
                         });
                     } else {
                         mov.push(BodyLink {
@@ -424,6 +442,7 @@ impl Plan {
                             dir: i as u8,
                             solid: n as u32,
                             solid_row: (n / dims.nx) as u32,
+                            seam: 0,
                             body: b,
                             slot: 0,
                         });
