@@ -418,7 +418,15 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             });
         }
         let nb = self.bodies.len();
-        if let Some(&b) = cover.iter().find(|&&b| b != NO_BODY && b as usize >= nb) {
+        // b + 1 maps NO_BODY to 0: one vectorised maximum checks every entry, the search for
+        // the offending one runs only on error.
+        let top = cover.iter().map(|&b| b.wrapping_add(1)).max().unwrap_or(0);
+        if top as usize > nb {
+            let b = cover
+                .iter()
+                .copied()
+                .find(|&b| b != NO_BODY && b as usize >= nb)
+                .unwrap_or(top - 1);
             return Err(LbmError::InvalidParameter {
                 name: "body index",
                 value: b as f64,

@@ -171,28 +171,37 @@ unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
     buf: &mut [std::mem::MaybeUninit<[f64; 4]>; LINK_SEGMENT],
 ) {
     let (yf, zf) = (y as f64, z as f64);
+    // Per-direction constants as tables (the direction is a run-time value here).
+    let tab: [([f64; 3], f64, usize, usize); Q] = std::array::from_fn(|i| {
+        let e = S::E[i];
+        (
+            [-e[0], -e[1], -e[2]].map(|v| v as f64),
+            6.0 * S::W[i],
+            i * ctx.stride + row,
+            S::OPP[i] * ctx.stride,
+        )
+    });
     for (k, (l, slot)) in links.iter().zip(buf.iter_mut()).enumerate() {
         // Both slots of a link are usually outside the cache (the solid's in another row):
         // fetch those of a link a few places ahead so that the misses overlap.
         if let Some(a) = links.get(k + LINK_PREFETCH) {
-            let i = a.dir as usize;
-            prefetch(ctx.pops.wrapping_add(i * ctx.stride + row + a.x as usize));
-            prefetch(ctx.pops.wrapping_add(
-                S::OPP[i] * ctx.stride + upstream_offset(ctx, a.solid, a.solid_row, a.seam),
-            ));
+            let (_, _, own, opp) = tab[a.dir as usize];
+            prefetch(ctx.pops.wrapping_add(own + a.x as usize));
+            prefetch(
+                ctx.pops
+                    .wrapping_add(opp + upstream_offset(ctx, a.solid, a.solid_row, a.seam)),
+            );
         }
-        let i = l.dir as usize;
-        let e = S::E[i];
-        let back = [-e[0], -e[1], -e[2]].map(|v| v as f64);
+        let (back, w6, own, opp) = tab[l.dir as usize];
         let p = [
             l.x as f64 + 0.5 * back[0],
             yf + 0.5 * back[1],
             zf + 0.5 * back[2],
         ];
         let (u, arm) = ctx.bodies.motion[l.body as usize].surface_velocity(p, &ctx.bodies.periods);
-        let corr = 6.0 * S::W[i] * dot(e, u);
-        let from = i * ctx.stride + row + l.x as usize;
-        let to = S::OPP[i] * ctx.stride + upstream_offset(ctx, l.solid, l.solid_row, l.seam);
+        let corr = w6 * (-back[0] * u[0] + -back[1] * u[1] + -back[2] * u[2]);
+        let from = own + l.x as usize;
+        let to = opp + upstream_offset(ctx, l.solid, l.solid_row, l.seam);
         let v = (*ctx.pops.add(from)).to_f64();
         *ctx.pops.add(to) = T::from_f64(v + corr);
         let g = cross(arm, back);
@@ -219,19 +228,26 @@ unsafe fn moving_after<T: Real, S: Stencil<Q>, const Q: usize>(
     sums: &mut [[f64; 7]],
     buf: &[std::mem::MaybeUninit<[f64; 4]>; LINK_SEGMENT],
 ) {
+    let tab: [([f64; 3], usize, usize); Q] = std::array::from_fn(|i| {
+        let e = S::E[i];
+        (
+            [-e[0], -e[1], -e[2]].map(|v| v as f64),
+            i * ctx.stride + row,
+            S::OPP[i] * ctx.stride,
+        )
+    });
     for (l, slot) in links.iter().zip(buf.iter()) {
         let [corr, g0, g1, g2] = slot.assume_init();
-        let i = l.dir as usize;
-        let e = S::E[i];
-        let to = i * ctx.stride + row + l.x as usize;
-        let from = S::OPP[i] * ctx.stride + solid_offset(ctx, l.solid, l.solid_row);
+        let (back, own, opp) = tab[l.dir as usize];
+        let to = own + l.x as usize;
+        let from = opp + solid_offset(ctx, l.solid, l.solid_row);
         let v = (*ctx.pops.add(from)).to_f64();
         *ctx.pops.add(to) = T::from_f64(v + corr);
         if let Some(sum) = sums.get_mut(l.slot as usize) {
             let s = 2.0 * v;
-            sum[0] -= e[0] as f64 * s;
-            sum[1] -= e[1] as f64 * s;
-            sum[2] -= e[2] as f64 * s;
+            sum[0] += back[0] * s;
+            sum[1] += back[1] * s;
+            sum[2] += back[2] * s;
             sum[3] += g0 * s;
             sum[4] += g1 * s;
             sum[5] += g2 * s;
