@@ -184,6 +184,8 @@ unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
     for (k, (l, slot)) in links.iter().zip(buf.iter_mut()).enumerate() {
         // Both slots of a link are usually outside the cache (the solid's in another row):
         // fetch those of a link a few places ahead so that the misses overlap.
+        // The link list itself streams from memory too.
+        prefetch(links.as_ptr().wrapping_add(k + 4 * LINK_PREFETCH));
         if let Some(a) = links.get(k + LINK_PREFETCH) {
             let (_, _, own, opp) = tab[a.dir as usize];
             prefetch(ctx.pops.wrapping_add(own + a.x as usize));
@@ -596,6 +598,13 @@ pub fn pressure_links<S: Stencil<Q>, const Q: usize>(
     flags: &[u8],
     pos: [usize; 3],
 ) -> Option<([bool; Q], f64)> {
+    // Only pressure faces open links; without one there is nothing to find.
+    if !faces
+        .iter()
+        .any(|f| matches!(f, FaceBoundary::Pressure { .. }))
+    {
+        return None;
+    }
     let mut unknown = [false; Q];
     let mut open = None;
     for (i, u) in unknown.iter_mut().enumerate() {
