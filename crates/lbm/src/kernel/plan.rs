@@ -410,48 +410,74 @@ impl Plan {
         }
         affected.sort_unstable();
         affected.dedup();
+        // `affected` is sorted by cell index, so grouped by row and ascending in x within one:
+        // each row's link lists are rebuilt in one merge pass (the old links of the affected
+        // cells dropped, their new ones put in their place) rather than cut and spliced per cell.
         let mut touched = Vec::new();
-        for a in affected {
-            let (x, y, z) = dims.coords(a);
-            let r = y + dims.ny * z;
+        let (mut obs, mut mov) = (Vec::new(), Vec::new());
+        let mut k = 0;
+        while k < affected.len() {
+            let r = affected[k] / dims.nx;
+            let end = k + affected[k..].partition_point(|&a| a / dims.nx == r);
             if dirty[r] {
+                k = end;
                 continue;
             }
+            let (y, z) = (r % dims.ny, r / dims.ny);
             let row = &mut self.rows[r];
-            remove_links(row, x as u32);
-            let at_o = row.obstacle.partition_point(|l| l.x < x as u32);
-            let at_m = row.moving.partition_point(|l| l.x < x as u32);
-            let mut obs = Vec::new();
-            let mut mov = Vec::new();
-            for i in 1..Q {
-                let (n, _) = upstream(dims, faces, [x, y, z], S::E[i])
-                    .expect("inner cells' links stay inside the domain");
-                if flags[n] != 0 {
-                    let b = owner[n];
-                    if b == NO_BODY {
-                        obs.push(ObstacleLink {
-                            x: x as u32,
-                            dir: i as u8,
-                            solid: n as u32,
-                            solid_row: (n / dims.nx) as u32,
-                            seam: 0,
-                        });
-                    } else {
-                        mov.push(BodyLink {
-                            x: x as u32,
-                            dir: i as u8,
-                            solid: n as u32,
-                            solid_row: (n / dims.nx) as u32,
-                            seam: 0,
-                            body: b,
-                            slot: 0,
-                        });
+            obs.clear();
+            mov.clear();
+            let (mut io, mut im) = (0, 0);
+            for &a in &affected[k..end] {
+                let x = a - r * dims.nx;
+                let xu = x as u32;
+                while io < row.obstacle.len() && row.obstacle[io].x < xu {
+                    obs.push(row.obstacle[io]);
+                    io += 1;
+                }
+                while io < row.obstacle.len() && row.obstacle[io].x == xu {
+                    io += 1;
+                }
+                while im < row.moving.len() && row.moving[im].x < xu {
+                    mov.push(row.moving[im]);
+                    im += 1;
+                }
+                while im < row.moving.len() && row.moving[im].x == xu {
+                    im += 1;
+                }
+                for i in 1..Q {
+                    let (n, _) = upstream(dims, faces, [x, y, z], S::E[i])
+                        .expect("inner cells' links stay inside the domain");
+                    if flags[n] != 0 {
+                        let b = owner[n];
+                        if b == NO_BODY {
+                            obs.push(ObstacleLink {
+                                x: xu,
+                                dir: i as u8,
+                                solid: n as u32,
+                                solid_row: (n / dims.nx) as u32,
+                                seam: 0,
+                            });
+                        } else {
+                            mov.push(BodyLink {
+                                x: xu,
+                                dir: i as u8,
+                                solid: n as u32,
+                                solid_row: (n / dims.nx) as u32,
+                                seam: 0,
+                                body: b,
+                                slot: 0,
+                            });
+                        }
                     }
                 }
             }
-            row.obstacle.splice(at_o..at_o, obs);
-            row.moving.splice(at_m..at_m, mov);
+            obs.extend_from_slice(&row.obstacle[io..]);
+            mov.extend_from_slice(&row.moving[im..]);
+            std::mem::swap(&mut row.obstacle, &mut obs);
+            std::mem::swap(&mut row.moving, &mut mov);
             touched.push(r);
+            k = end;
         }
         touched.sort_unstable();
         touched.dedup();
