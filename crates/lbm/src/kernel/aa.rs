@@ -27,7 +27,9 @@
 //! and x = nx), so the odd step's contiguous loads at x - 1 and x + 1 read the right values. The
 //! odd step's contiguous stores at the seam land in the ghost cells (scratch) and the seam lanes
 //! are stored once more, to their real wrapped location. Every real slot therefore always holds
-//! the state, and no copy-back pass is needed.
+//! the state, and no copy-back pass is needed. A link into a solid across the seam puts its
+//! bounce-back value into the ghost cell the vector load reads (`seam` of the link) and takes the
+//! population sent into the solid from the solid's real slot, where the seam store put it.
 
 use crate::body::{cross, link_force, BodyMotion, Periods, NO_BODY};
 use crate::boundary::{classify, Dims, FaceBoundary, Link};
