@@ -68,6 +68,31 @@ struct DerivedFile<'a> {
 /// Progress callback: (steps done, steps total), called after every step.
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
 
+/// Wall-clock checkpoint timer (`run.checkpoint_every_minutes`).
+pub(crate) struct WallClock {
+    every_s: f64,
+    last: Instant,
+}
+
+impl WallClock {
+    /// A timer firing every `minutes` (never for 0 or less).
+    pub(crate) fn new(minutes: f64) -> Self {
+        Self {
+            every_s: 60.0 * minutes,
+            last: Instant::now(),
+        }
+    }
+
+    /// Whether a checkpoint is due now; restarts the interval when it is.
+    pub(crate) fn due(&mut self) -> bool {
+        if self.every_s > 0.0 && self.last.elapsed().as_secs_f64() >= self.every_s {
+            self.last = Instant::now();
+            return true;
+        }
+        false
+    }
+}
+
 /// How a run starts and when it stops early.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RunControl<'a> {
@@ -165,6 +190,7 @@ pub fn run_fluid_with(
     }
     let total = scenario.run.steps;
     let checkpoint_every = scenario.run.checkpoint_every_steps;
+    let mut wall = WallClock::new(scenario.run.checkpoint_every_minutes);
     let mut stepping_s = 0.0;
     for step in start + 1..=total {
         let ts = Instant::now();
@@ -182,7 +208,7 @@ pub fn run_fluid_with(
             write_vtk(&mut pvd, &mut files, built.model.lattice(), t)?;
         }
         let stop = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
-        if stop || (checkpoint_every > 0 && step % checkpoint_every == 0) {
+        if stop || (checkpoint_every > 0 && step % checkpoint_every == 0) || wall.due() {
             write_state(out, &resolved, step, || {
                 State::Fluid(Box::new(built.model.snapshot()))
             })?;

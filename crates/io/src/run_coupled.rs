@@ -345,6 +345,7 @@ pub fn run_coupled_with(
         Ok::<(), IoError>(())
     };
     let checkpoint_every = scenario.run.checkpoint_every_steps;
+    let mut wall = crate::run::WallClock::new(scenario.run.checkpoint_every_minutes);
     let mut stepping_s = 0.0;
     let mut output_s = 0.0;
     let mut step = start;
@@ -372,7 +373,7 @@ pub fn run_coupled_with(
             write_vtk(&model, &mut files, &mut snapshot)?;
         }
         let stop = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
-        if stop || due(checkpoint_every, step) {
+        if stop || due(checkpoint_every, step) || wall.due() {
             write_state(out, &resolved, step, || match &job {
                 Some(j) => State::Shaking(Box::new(model.snapshot()), j.encode_state()),
                 None => State::Coupled(Box::new(model.snapshot())),

@@ -129,6 +129,8 @@ fn point_at_deposit(scenario: &mut Scenario, origin: &str, csv: &Path) -> Result
         path: origin.to_string(),
         message: "a [deposit] needs a [grains] section".into(),
     })?;
+    // Absolute, so that it does not depend on the scenario's folder or the working directory.
+    let csv = std::fs::canonicalize(csv).unwrap_or_else(|_| csv.to_path_buf());
     g.file = Some(csv.display().to_string());
     scenario.deposit = None;
     Ok(())

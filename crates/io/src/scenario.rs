@@ -76,6 +76,11 @@ pub struct RunSpec {
     /// Steps between checkpoints written into the output folder (0 = none). Default 0.
     #[serde(default)]
     pub checkpoint_every_steps: u64,
+    /// Wall-clock minutes between checkpoints (0 = none), in addition to
+    /// `checkpoint_every_steps`. Default 0. Checkpoints never change the results, so a run
+    /// with them writes the same files as one without.
+    #[serde(default)]
+    pub checkpoint_every_minutes: f64,
 }
 
 fn default_csv_every() -> u64 {

@@ -272,6 +272,14 @@ pub fn scenario_schema() -> Vec<Field> {
                      checkpoint.prev.qsc) for `quicksand run --resume`; 0 writes none, except \
                      when the run is interrupted (SIGINT, SIGTERM)",
                 ),
+                field(
+                    "checkpoint_every_minutes",
+                    Kind::Number(Range::NonNegative),
+                    "min",
+                    Presence::Default("0"),
+                    "wall-clock minutes between checkpoints, besides checkpoint_every_steps; 0 \
+                     writes none (a day-long run with 30 loses at most half an hour)",
+                ),
             ]),
             "",
             Presence::Required,

@@ -228,6 +228,7 @@ csv_every_steps = 5
 vtk_every_steps = 5
 guard_every_steps = 5
 checkpoint_every_steps = 0
+checkpoint_every_minutes = 30.0
 [domain]
 cells = [4, 4, 4]
 x_min = { kind = "pressure", excess_pressure_pa = 0.0 }

@@ -164,3 +164,22 @@ fn resuming_with_another_scenario_is_refused_and_changes_nothing() {
         run_fluid_with(&scenario(), "r.toml", empty.path(), &mut |_, _| {}, control).unwrap_err();
     assert!(e.to_string().contains(CHECKPOINT_FILE), "{e}");
 }
+
+#[test]
+fn wall_clock_checkpoints_are_written_and_change_no_result() {
+    let expected = straight();
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = scenario();
+    s.run.checkpoint_every_steps = 0;
+    // A tiny interval: a checkpoint after about every step.
+    s.run.checkpoint_every_minutes = 1e-9;
+    run_fluid(&s, "r.toml", dir.path(), &mut |_, _| {}).unwrap();
+    let got = contents(dir.path());
+    assert!(got.contains_key(CHECKPOINT_FILE) && got.contains_key(PREVIOUS_FILE));
+    for (name, bytes) in &expected {
+        if name.starts_with("checkpoint") || name == "scenario.toml" || name == "summary.json" {
+            continue;
+        }
+        assert!(got[name] == *bytes, "{name} differs");
+    }
+}
