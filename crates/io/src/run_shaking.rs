@@ -374,7 +374,15 @@ impl ShakingRun {
         files.push("layers_smoothed.csv".into());
         write_atomic(&out.join("profiles.csv"), self.profiles_csv(rec).as_bytes())?;
         files.push("profiles.csv".into());
-        let summary = rec.summary(Some(&self.spectral)).map_err(err)?;
+        // A base at rest (or with no energy in the band) has no spectral ratio; the rest of
+        // the summary stands.
+        let summary = match rec.summary(Some(&self.spectral)) {
+            Ok(s) => s,
+            Err(e) => {
+                tracing::warn!("no surface-to-base spectral ratio: {e}");
+                rec.summary(None).map_err(err)?
+            }
+        };
         if let Some(first) = rec.samples().first() {
             let times: Vec<f64> = self
                 .profile_times_s
