@@ -798,6 +798,7 @@ impl Rules<'_> {
         let Some(r_min) = records.iter().map(|r| r.radius_m).reduce(f64::min) else {
             return vec![crate::cost::quantity("grains", Some(0.0), "-", None, "")];
         };
+        self.overlaps(s, &records, len);
         let method_needs_cells = !matches!(
             s.coupling.as_ref().map(|c| c.method),
             Some(crate::coupled_scenario::CouplingMethodSpec::PartiallySaturatedCells)
@@ -827,6 +828,119 @@ impl Rules<'_> {
         )];
         rows.extend(dem_rows(gs, d, r_min, rho_min));
         rows
+    }
+
+    /// Refuses grains that overlap each other, or a wall face, by more than
+    /// [`MAX_START_OVERLAP`] of the smaller diameter at the start (contacts of a settled deposit
+    /// overlap by well under 1 %; more means grains placed on top of each other, whose contact
+    /// force would blow them apart in the first steps). Pairs come from a cell hash with the
+    /// periodic images of periodic faces; the first few are reported.
+    fn overlaps(
+        &mut self,
+        s: &Scenario,
+        records: &[crate::grain_file::GrainRecord],
+        len: [f64; 3],
+    ) {
+        let periodic = [
+            matches!(s.domain.x_min, FaceSpec::Periodic),
+            matches!(s.domain.y_min, FaceSpec::Periodic),
+            matches!(s.domain.z_min, FaceSpec::Periodic),
+        ];
+        let r_max = records.iter().map(|r| r.radius_m).fold(0.0, f64::max);
+        if !r_max.is_finite() || r_max <= 0.0 {
+            return;
+        }
+        let cell = 2.0 * r_max;
+        let n = len.map(|l| ((l / cell).floor() as i64).max(1));
+        let index = |p: [f64; 3]| -> [i64; 3] {
+            let mut c = [0i64; 3];
+            for a in 0..3 {
+                c[a] = ((p[a] / len[a] * n[a] as f64).floor() as i64).clamp(0, n[a] - 1);
+            }
+            c
+        };
+        let mut cells: std::collections::HashMap<[i64; 3], Vec<usize>> =
+            std::collections::HashMap::new();
+        for (i, r) in records.iter().enumerate() {
+            cells.entry(index(r.position_m)).or_default().push(i);
+        }
+        let mut found = Vec::new();
+        for (i, a) in records.iter().enumerate() {
+            let c = index(a.position_m);
+            for dz in -1..=1i64 {
+                for dy in -1..=1i64 {
+                    for dx in -1..=1i64 {
+                        let mut k = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        let mut outside = false;
+                        for ax in 0..3 {
+                            if k[ax] < 0 || k[ax] >= n[ax] {
+                                if periodic[ax] {
+                                    k[ax] = k[ax].rem_euclid(n[ax]);
+                                } else {
+                                    outside = true;
+                                }
+                            }
+                        }
+                        if outside {
+                            continue;
+                        }
+                        let Some(list) = cells.get(&k) else { continue };
+                        for &j in list.iter().filter(|&&j| j > i) {
+                            let b = &records[j];
+                            let mut d2 = 0.0;
+                            for ax in 0..3 {
+                                let mut d = b.position_m[ax] - a.position_m[ax];
+                                if periodic[ax] {
+                                    d -= len[ax] * (d / len[ax]).round();
+                                }
+                                d2 += d * d;
+                            }
+                            let overlap = a.radius_m + b.radius_m - d2.sqrt();
+                            let allowed = MAX_START_OVERLAP * 2.0 * a.radius_m.min(b.radius_m);
+                            if overlap > allowed {
+                                found.push(format!(
+                                    "grains {i} and {j} overlap by {overlap:.3e} m ({:.1} % of \
+                                     the smaller diameter)",
+                                    100.0 * overlap / (2.0 * a.radius_m.min(b.radius_m))
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
+            // Wall faces: the grain may not reach through a non-periodic face.
+            for ax in 0..3 {
+                if periodic[ax] {
+                    continue;
+                }
+                let allowed = MAX_START_OVERLAP * 2.0 * a.radius_m;
+                let low = a.radius_m - a.position_m[ax];
+                let high = a.position_m[ax] + a.radius_m - len[ax];
+                for (overlap, face) in [(low, "min"), (high, "max")] {
+                    if overlap > allowed {
+                        found.push(format!(
+                            "grain {i} reaches {overlap:.3e} m through the {}_{face} wall",
+                            ["x", "y", "z"][ax]
+                        ));
+                    }
+                }
+            }
+        }
+        found.sort();
+        found.dedup();
+        if !found.is_empty() {
+            let shown = found.len().min(5);
+            self.problem(
+                "grains",
+                Some(found[..shown].join("; ")),
+                format!(
+                    "{} overlap(s) at the start beyond {} % of a diameter (the first {shown} \
+                     shown): move or shrink the grains, or prepare them with [deposit]",
+                    found.len(),
+                    100.0 * MAX_START_OVERLAP
+                ),
+            );
+        }
     }
 
     /// The rows and checks of a shaking run (`[deposit]`, `[shaking]`, `[centrifuge]`): the
@@ -1358,6 +1472,11 @@ impl Rules<'_> {
         }
     }
 }
+
+/// Largest overlap of two grains, or of a grain and a wall, allowed at the start, as a fraction
+/// of the smaller diameter (-): 5 %, five to fifty times the overlap of a settled deposit's
+/// contacts (0.1-1 %, docs/soil.md), far below grains placed into each other.
+pub const MAX_START_OVERLAP: f64 = 0.05;
 
 /// The DEM rows of the derived table for the smallest grain radius `r_min` (m) and the lightest
 /// grain density `rho_min` (kg/m^3): smallest radius, Rayleigh time, the DEM step used and the

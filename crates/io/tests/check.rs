@@ -282,7 +282,8 @@ z_max_m = 1e-4
     // The grain file the scenario names, written where the check will look for it.
     let dir = tempfile::tempdir().unwrap();
     let grain_file = dir.path().join("grains.csv");
-    std::fs::write(&grain_file, "x,y,z,radius\n2e-4,2e-4,2e-4,2e-4\n").unwrap();
+    // Header only: the box has room for the one [[grain]] (two would overlap).
+    std::fs::write(&grain_file, "x,y,z,radius\n").unwrap();
     let full_text = full.replace(
         "file = \"grains.csv\"",
         &format!("file = {:?}", grain_file.display().to_string()),
@@ -457,5 +458,56 @@ fn coupled_scenarios_get_grain_quantities_and_grain_problems() {
         missing.problems.iter().any(|p| p.key == "grains.file"),
         "{:?}",
         missing.problems
+    );
+}
+
+#[test]
+fn grains_placed_into_each_other_or_through_a_wall_are_refused() {
+    let base = r#"
+[run]
+steps = 10
+[domain]
+cells = [20, 20, 20]
+z_min = { kind = "no_slip" }
+z_max = { kind = "no_slip" }
+[fluid]
+density_kg_m3 = 1000.0
+kinematic_viscosity_m2_s = 1.0e-6
+dx_m = 1.0e-4
+tau = 0.8
+max_velocity_m_s = 1.0e-3
+[grains]
+density_kg_m3 = 2650.0
+youngs_modulus_pa = 1.0e7
+[[grain]]
+center_m = [1.0e-3, 1.0e-3, 1.0e-3]
+radius_m = 3.0e-4
+[[grain]]
+center_m = [SECOND]
+radius_m = 3.0e-4
+"#;
+    // Touching with a 0.5 % overlap (a settled contact), across the periodic x seam: fine.
+    let ok = base
+        .replace("[1.0e-3, 1.0e-3, 1.0e-3]", "[0.2e-3, 1.0e-3, 1.0e-3]")
+        .replace("SECOND", "1.603e-3, 1.0e-3, 1.0e-3");
+    let r = check(&ok);
+    assert!(r.runnable(), "{:?}", r.problems);
+    // 20 % overlap across the seam, and a grain 0.1 mm through the base wall: refused, both
+    // named.
+    let bad = base
+        .replace("[1.0e-3, 1.0e-3, 1.0e-3]", "[0.2e-3, 1.0e-3, 1.0e-3]")
+        .replace("SECOND", "1.72e-3, 1.0e-3, 1.0e-3")
+        + "[[grain]]\ncenter_m = [1.0e-3, 1.5e-3, 0.2e-3]\nradius_m = 3.0e-4\n";
+    let r = check(&bad);
+    let p = r
+        .problems
+        .iter()
+        .find(|p| p.key == "grains")
+        .expect("an overlap problem");
+    let v = p.value.clone().unwrap();
+    assert!(v.contains("grains 0 and 1 overlap"), "{v}");
+    assert!(
+        v.contains("grain 2 reaches") && v.contains("z_min wall"),
+        "{v}"
     );
 }
