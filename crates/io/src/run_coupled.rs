@@ -166,10 +166,10 @@ pub fn run_coupled_with(
     // A resumed run lists the deposition its first part did.
     let deposition = match deposition {
         Some(r) => Some(serde_json::to_value(r).expect("plain data serialises")),
-        None => std::fs::read(out.join("deposit.json"))
+        None if control.resume => std::fs::read(out.join("deposit.json"))
             .ok()
-            .filter(|_| control.resume)
             .and_then(|b| serde_json::from_slice(&b).ok()),
+        None => None,
     };
     let mut job = match &scenario.shaking {
         Some(_) => Some(crate::run_shaking::ShakingRun::new(

@@ -4,13 +4,12 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use quicksand_io::checkpoint::{CHECKPOINT_FILE, PREVIOUS_FILE};
-use quicksand_io::run::RunControl;
-use quicksand_io::run_coupled::{run_coupled, run_coupled_with};
+use quicksand_io::run_coupled::run_coupled;
 use quicksand_io::scenario::Scenario;
-use quicksand_io::IoError;
+
+mod common;
 
 const SCENARIO: &str = r#"
 [run]
@@ -75,44 +74,8 @@ fn a_stopped_and_resumed_coupled_run_writes_the_same_files() {
     let expected = contents(straight.path());
     assert!(expected.contains_key(CHECKPOINT_FILE) && expected.contains_key(PREVIOUS_FILE));
     for stop_at in [4u64, 12, 22] {
-        let dir = tempfile::tempdir().unwrap();
-        let stop = AtomicBool::new(false);
-        let mut progress = |done: u64, _| {
-            if done >= stop_at {
-                stop.store(true, std::sync::atomic::Ordering::Relaxed);
-            }
-        };
-        let control = RunControl {
-            resume: false,
-            stop: Some(&stop),
-        };
-        let e = run_coupled_with(&s, "c.toml", dir.path(), dir.path(), &mut progress, control)
-            .unwrap_err();
-        assert!(matches!(e, IoError::Interrupted { .. }), "{e}");
-        let control = RunControl {
-            resume: true,
-            stop: None,
-        };
-        run_coupled_with(
-            &s,
-            "c.toml",
-            dir.path(),
-            dir.path(),
-            &mut |_, _| {},
-            control,
-        )
-        .unwrap();
+        let dir = common::stopped_and_resumed(&s, "c.toml", stop_at);
         let got = contents(dir.path());
-        assert_eq!(
-            got.keys().collect::<Vec<_>>(),
-            expected.keys().collect::<Vec<_>>(),
-            "stopped at {stop_at}"
-        );
-        for (name, bytes) in &expected {
-            if name.starts_with("checkpoint") {
-                continue;
-            }
-            assert!(got[name] == *bytes, "stopped at {stop_at}: {name} differs");
-        }
+        common::assert_same_files(&got, &expected, &format!("stopped at {stop_at}"));
     }
 }
