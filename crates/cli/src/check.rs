@@ -138,6 +138,9 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
         writeln!(out, "cost")?;
         writeln!(out, "  {:<38} {}", "fluid steps", c.steps)?;
         writeln!(out, "  {:<38} {:.3e}", "cell updates", c.cell_updates)?;
+        if c.grain_steps > 0.0 {
+            writeln!(out, "  {:<38} {:.3e}", "DEM grain-steps", c.grain_steps)?;
+        }
         if let Some(m) = c.memory_bytes {
             writeln!(out, "  {:<38} {}", "peak memory (estimate)", bytes_text(m))?;
         }
@@ -163,6 +166,20 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
                     t.source
                 )?;
                 writeln!(out, "  {:<38} {}", "expected wall time", duration_text(w))?;
+                if let Some(p) = c.wall_parts.filter(|p| p.fluid_s < w) {
+                    let parts = [
+                        ("fluid", p.fluid_s),
+                        ("grain surfaces", p.grain_surfaces_s),
+                        ("DEM", p.dem_s),
+                        ("deposition", p.deposition_s),
+                    ];
+                    let text: Vec<String> = parts
+                        .iter()
+                        .filter(|(_, t)| *t > 0.0)
+                        .map(|(n, t)| format!("{n} {}", duration_text(*t)))
+                        .collect();
+                    writeln!(out, "  {:<38} {}", "  of which", text.join(", "))?;
+                }
             }
             _ => writeln!(
                 out,

@@ -13,6 +13,7 @@ use quicksand_io::check::{check_file, check_text};
 use quicksand_io::cost::{duration_text, ThroughputChoice};
 use quicksand_io::run::{run_fluid_with, RunControl};
 use quicksand_io::run_coupled::run_coupled_with;
+use quicksand_io::run_shaking::run_deposition;
 use quicksand_io::scenario::DEFAULT_SCENARIO;
 use quicksand_io::IoError;
 
@@ -112,7 +113,8 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         );
     }
     let total = sc.run.steps;
-    let bar = log::bar_possible(a.verbosity).then(|| log::start_bar(total));
+    let bar = (log::bar_possible(a.verbosity) && !sc.run.deposition_only())
+        .then(|| log::start_bar(total));
     let start = Instant::now();
     let mut last = Instant::now();
     let mut last_bar = Instant::now();
@@ -145,6 +147,27 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
             duration_text((total - done) as f64 / rate)
         );
     };
+    if sc.run.deposition_only() && sc.deposit.is_some() {
+        let control = RunControl {
+            resume,
+            stop: Some(&STOP),
+        };
+        let result = run_deposition(&sc, &origin, out, control);
+        log::finish_bar();
+        let report = match result {
+            Err(e @ IoError::Interrupted { .. }) => {
+                tracing::warn!("{e}");
+                return Ok(ExitCode::from(EXIT_INTERRUPTED));
+            }
+            r => r?,
+        };
+        tracing::info!(
+            "done: deposit of {} grains in deposit.csv (reuse it as grains.file); results in {}",
+            report.grains,
+            out.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     if sc.grains.is_some() {
         let base = a
             .scenario

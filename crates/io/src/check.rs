@@ -18,7 +18,7 @@ use quicksand_units::DerivedFluid;
 use serde::Serialize;
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
-use crate::cost::{estimate_cost, Cost, ThroughputChoice};
+use crate::cost::{estimate_cost, Cost, GrainLoad, ThroughputChoice};
 use crate::scenario::{FaceSpec, Obstacle, Scenario};
 use crate::schema::{scenario_schema, Field, Kind, Presence};
 use crate::IoError;
@@ -201,6 +201,7 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
         at: &at,
         problems: Vec::new(),
         warnings: Vec::new(),
+        grain_load: None,
     };
     rules.cross_key(&scenario);
     if rules.problems.is_empty() {
@@ -217,7 +218,12 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
                     report.quantities = crate::cost::quantities(&scenario, &derived, &geometry);
                     report.quantities.extend(grains);
                     report.quantities.extend(soil);
-                    report.cost = Some(estimate_cost(&scenario, &geometry, throughput));
+                    report.cost = Some(estimate_cost(
+                        &scenario,
+                        &geometry,
+                        throughput,
+                        rules.grain_load.as_ref(),
+                    ));
                     report.derived = Some(derived);
                 }
             }
@@ -719,6 +725,8 @@ struct Rules<'a> {
     at: &'a dyn Fn(&str) -> LineCol,
     problems: Vec<Finding>,
     warnings: Vec<Finding>,
+    /// The grains, for the wall-time estimate.
+    grain_load: Option<GrainLoad>,
 }
 
 impl Rules<'_> {
@@ -770,6 +778,7 @@ impl Rules<'_> {
                 "",
             )];
             rows.extend(dem_rows(gs, d, r_min, gs.density_kg_m3));
+            self.grain_load = deposit_load(s, self.origin, gs, d, r_min);
             return rows;
         }
         let base = Path::new(self.origin)
@@ -827,6 +836,15 @@ impl Rules<'_> {
             "",
         )];
         rows.extend(dem_rows(gs, d, r_min, rho_min));
+        self.grain_load = Some(GrainLoad {
+            grains: records.len() as f64,
+            surface_cells: records
+                .iter()
+                .map(|r| 4.0 * std::f64::consts::PI * (r.radius_m / u.dx_m).powi(2))
+                .sum(),
+            sub_steps: dem_sub_steps(gs, d, r_min, rho_min).1,
+            deposition_grain_steps: None,
+        });
         rows
     }
 
@@ -1059,7 +1077,7 @@ impl Rules<'_> {
         };
         let steps = s.run.steps.div_ceil(2) * 2;
         let need = sched.rest_steps + sched.shaking_steps;
-        if steps < need {
+        if steps < need && !s.run.deposition_only() {
             self.problem(
                 "run.steps",
                 Some(s.run.steps.to_string()),
@@ -1260,6 +1278,13 @@ impl Rules<'_> {
     }
 
     fn cross_key(&mut self, s: &Scenario) {
+        if s.run.deposition_only() && s.deposit.is_none() {
+            self.problem(
+                "run.stop_after",
+                Some("\"deposition\"".into()),
+                "there is no [deposit] to prepare: add one, or remove run.stop_after".into(),
+            );
+        }
         let faces = Self::faces(s);
         for a in 0..3 {
             let (lo, hi) = (faces[2 * a], faces[2 * a + 1]);
@@ -1306,7 +1331,8 @@ impl Rules<'_> {
                 }
             }
         }
-        if s.run.csv_every_steps > s.run.steps {
+        let deposition_only = s.run.deposition_only() && s.deposit.is_some();
+        if s.run.csv_every_steps > s.run.steps && !deposition_only {
             self.warn(
                 "run.csv_every_steps",
                 format!(
@@ -1316,7 +1342,7 @@ impl Rules<'_> {
                 ),
             );
         }
-        if s.run.vtk_every_steps > s.run.steps {
+        if s.run.vtk_every_steps > s.run.steps && !deposition_only {
             self.warn(
                 "run.vtk_every_steps",
                 format!(
@@ -1481,6 +1507,67 @@ pub const MAX_START_OVERLAP: f64 = 0.05;
 /// The DEM rows of the derived table for the smallest grain radius `r_min` (m) and the lightest
 /// grain density `rho_min` (kg/m^3): smallest radius, Rayleigh time, the DEM step used and the
 /// sub-steps per coupled step.
+/// (Rayleigh time of the smallest grain (s), DEM sub-steps per coupled step) of a coupled run.
+fn dem_sub_steps(
+    gs: &crate::coupled_scenario::GrainsSection,
+    d: &DerivedFluid,
+    r_min: f64,
+    rho_min: f64,
+) -> (f64, f64) {
+    let t_r = quicksand_dem::Material {
+        density_kg_m3: rho_min,
+        youngs_modulus_pa: gs.youngs_modulus_pa,
+        poisson_ratio: gs.poisson_ratio,
+    }
+    .rayleigh_time_s(r_min);
+    let interval = 2.0 * d.units.dt_s;
+    let dt = gs.time_step_s.unwrap_or(0.2 * t_r).min(interval);
+    (t_r, (interval / dt * (1.0 - 1e-12)).ceil().max(1.0))
+}
+
+/// The grains of a run with `[deposit]`, for the wall-time estimate: the diameters it will
+/// draw (same seed), a rough base of about 0.7 L_x L_y / d^2 grains, and a deposition of
+/// [`crate::cost::SETTLING_OVER_FREE_FALL`] free-fall times of the generation cloud at the
+/// deposition's DEM step.
+fn deposit_load(
+    s: &Scenario,
+    origin: &str,
+    gs: &crate::coupled_scenario::GrainsSection,
+    d: &DerivedFluid,
+    r_min: f64,
+) -> Option<GrainLoad> {
+    let spec = s.deposit_spec(origin).ok()?;
+    let sampler = spec.gradation.sampler().ok()?;
+    let mut rng = quicksand_dem::rng::SplitMix64::new(spec.seed);
+    let diameters = sampler.sample_diameters_m(spec.grain_count, &mut rng);
+    let dx = d.units.dx_m;
+    let area = spec.length_x_m * spec.length_y_m;
+    let (base_n, base_d) = match spec.base {
+        quicksand_soil::deposit::Base::Rough { diameter_m, .. } => {
+            ((0.7 * area / (diameter_m * diameter_m)).floor(), diameter_m)
+        }
+        quicksand_soil::deposit::Base::Wall => (0.0, 0.0),
+    };
+    let surface = |dm: f64| std::f64::consts::PI * (dm / dx).powi(2);
+    let v_solid: f64 = diameters
+        .iter()
+        .map(|dm| std::f64::consts::PI / 6.0 * dm.powi(3))
+        .sum();
+    let height = v_solid / (area * spec.generation_solid_fraction);
+    let g = spec.settling_gravity_m_s2();
+    let settle_s = (crate::cost::SETTLING_OVER_FREE_FALL * (2.0 * height / g).sqrt())
+        .min(spec.criteria.max_time_s);
+    let (t_r, sub_steps) = dem_sub_steps(gs, d, r_min, gs.density_kg_m3);
+    let grains = diameters.len() as f64 + base_n;
+    Some(GrainLoad {
+        grains,
+        surface_cells: diameters.iter().map(|&dm| surface(dm)).sum::<f64>()
+            + base_n * surface(base_d),
+        sub_steps,
+        deposition_grain_steps: Some(grains * settle_s / (spec.time_step_fraction * t_r)),
+    })
+}
+
 fn dem_rows(
     gs: &crate::coupled_scenario::GrainsSection,
     d: &DerivedFluid,
@@ -1488,15 +1575,8 @@ fn dem_rows(
     rho_min: f64,
 ) -> Vec<Quantity> {
     let u = d.units;
-    let t_r = quicksand_dem::Material {
-        density_kg_m3: rho_min,
-        youngs_modulus_pa: gs.youngs_modulus_pa,
-        poisson_ratio: gs.poisson_ratio,
-    }
-    .rayleigh_time_s(r_min);
+    let (t_r, sub_steps) = dem_sub_steps(gs, d, r_min, rho_min);
     let interval = 2.0 * u.dt_s;
-    let dt = gs.time_step_s.unwrap_or(0.2 * t_r).min(interval);
-    let sub_steps = (interval / dt * (1.0 - 1e-12)).ceil().max(1.0);
     vec![
         crate::cost::quantity(
             "smallest grain radius",

@@ -367,11 +367,59 @@ pub const DEFAULT_BOUNDARY_SLOWDOWN: f64 = 25.0;
 /// machine (a 4^3 periodic box, 2 threads).
 pub const DEFAULT_STEP_OVERHEAD_S: f64 = 6e-6;
 
+/// Extra work per grain surface cell (4 pi r^2 / dx^2) and fluid step, in bulk cell updates:
+/// 12.4, measured on the default main job (docs/performance.md: with 425 grains of radius 3 dx,
+/// 48,000 surface cells, its fluid and coupling parts took 114 s more than the fluid alone is
+/// estimated at). It covers the kernel's per-link path at grain surfaces and the coupling
+/// (mapping, covering, plan updates, loads); it predicts `scenarios/strong.toml` within 2 %.
+pub const GRAIN_SURFACE_CELL_COST: f64 = 12.4;
+/// Work of one grain over one DEM sub-step, in bulk cell updates: 44, measured on the default
+/// main job (5.9 M grain-steps/s against 259 MLUPS in the bulk, docs/performance.md).
+pub const DEM_GRAIN_STEP_COST: f64 = 44.0;
+/// Work of one grain over one DEM step of a deposition (no fluid loads to gather, no lattice
+/// to map), in bulk cell updates: 21, measured on the default deposit (9.6 M grain-steps in
+/// 0.8 s against 259 MLUPS in the bulk).
+pub const DEPOSITION_GRAIN_STEP_COST: f64 = 21.0;
+/// Settling time of a deposit over the free-fall time of its generation cloud: about 10
+/// (the default deposit settles in 0.060 s, 9.4 free-fall times). A rough guide: the criteria
+/// end the settling, capped at `max_time_s`.
+pub const SETTLING_OVER_FREE_FALL: f64 = 10.0;
+
+/// The grains of a run, for its wall-time estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GrainLoad {
+    /// Grains, fixed ones included.
+    pub grains: f64,
+    /// Sum over the grains of 4 pi r^2 / dx^2 (cells).
+    pub surface_cells: f64,
+    /// DEM sub-steps per coupled step (two fluid steps).
+    pub sub_steps: f64,
+    /// DEM grain-steps of the deposition (`[deposit]`), estimated.
+    pub deposition_grain_steps: Option<f64>,
+}
+
+/// Expected wall time by part (s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WallParts {
+    /// The lattice as if it held no grains.
+    pub fluid_s: f64,
+    /// The grains' surfaces: the kernel's link path and the coupling.
+    pub grain_surfaces_s: f64,
+    /// The DEM sub-steps of the coupled steps.
+    pub dem_s: f64,
+    /// The deposition.
+    pub deposition_s: f64,
+}
+
 /// The cost of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cost {
-    /// Fluid time steps.
+    /// Fluid time steps (0 for a deposition-only run).
     pub steps: u64,
+    /// DEM grain-steps (grains x sub-steps) of the coupled steps and of the deposition.
+    pub grain_steps: f64,
+    /// Expected wall time by part, with a throughput.
+    pub wall_parts: Option<WallParts>,
     /// Lattice-cell updates, cells * steps.
     pub cell_updates: f64,
     /// Cells in the first layer of a non-periodic face (the kernel's slower general path).
@@ -407,20 +455,31 @@ pub fn boundary_cells(s: &Scenario) -> u64 {
 }
 
 /// Estimates the cost of `s`.
-pub fn estimate_cost(s: &Scenario, g: &Geometry, choice: ThroughputChoice) -> Cost {
-    let steps = s.run.steps;
+pub fn estimate_cost(
+    s: &Scenario,
+    g: &Geometry,
+    choice: ThroughputChoice,
+    load: Option<&GrainLoad>,
+) -> Cost {
+    let deposition_only = s.run.deposition_only() && s.deposit.is_some();
+    let steps = if deposition_only { 0 } else { s.run.steps };
     let cells = g.cells_total.unwrap_or(0);
     let vtk_every = s.run.vtk_every_steps;
     // Every vtk_every steps, plus the final state when it falls between; 0: final state only.
-    let vtk_files = match steps.checked_div(vtk_every) {
-        Some(k) => k + u64::from(steps % vtk_every != 0),
-        None => 1,
+    let vtk_files = match (deposition_only, steps.checked_div(vtk_every)) {
+        (true, _) => 0,
+        (false, Some(k)) => k + u64::from(steps % vtk_every != 0),
+        (false, None) => 1,
     };
     let csv_rows = steps / s.run.csv_every_steps + 2;
-    let output_bytes = cells
-        .checked_mul(VTK_FILE_BYTES_PER_CELL)
-        .and_then(|b| b.checked_mul(vtk_files))
-        .map(|b| b + csv_rows * 200);
+    let output_bytes = match deposition_only {
+        // deposit.csv (~150 B a grain) and deposit.vtu (~250 B).
+        true => Some(load.map_or(0.0, |l| l.grains * 400.0) as u64),
+        false => cells
+            .checked_mul(VTK_FILE_BYTES_PER_CELL)
+            .and_then(|b| b.checked_mul(vtk_files))
+            .map(|b| b + csv_rows * 200),
+    };
     let mut notes = Vec::new();
     let throughput = match choice {
         ThroughputChoice::Skip => None,
@@ -431,13 +490,25 @@ pub fn estimate_cost(s: &Scenario, g: &Geometry, choice: ThroughputChoice) -> Co
     };
     let cell_updates = cells as f64 * steps as f64;
     let boundary = boundary_cells(s).min(cells);
-    let wall_s = throughput.as_ref().map(|t| {
+    let coupled_grain_steps = load.map_or(0.0, |l| l.grains * l.sub_steps * steps as f64 / 2.0);
+    let deposition_grain_steps = load.and_then(|l| l.deposition_grain_steps).unwrap_or(0.0);
+    let wall_parts = throughput.as_ref().map(|t| {
         let guard = 1.0 + 1.0 / s.run.guard_every_steps as f64;
         let step = t.step_overhead_s
             + (cells - boundary) as f64 / (t.mlups * 1e6)
             + boundary as f64 / (t.boundary_mlups * 1e6);
-        step * steps as f64 * guard
+        let bulk_cell_s = 1.0 / (t.mlups * 1e6);
+        WallParts {
+            fluid_s: step * steps as f64 * guard,
+            grain_surfaces_s: load.map_or(0.0, |l| l.surface_cells)
+                * steps as f64
+                * GRAIN_SURFACE_CELL_COST
+                * bulk_cell_s,
+            dem_s: coupled_grain_steps * DEM_GRAIN_STEP_COST * bulk_cell_s,
+            deposition_s: deposition_grain_steps * DEPOSITION_GRAIN_STEP_COST * bulk_cell_s,
+        }
     });
+    let wall_s = wall_parts.map(|w| w.fluid_s + w.grain_surfaces_s + w.dem_s + w.deposition_s);
     if let Some(t) = &throughput {
         let now = rayon::current_num_threads();
         if t.threads != now {
@@ -451,12 +522,32 @@ pub fn estimate_cost(s: &Scenario, g: &Geometry, choice: ThroughputChoice) -> Co
              modelled"
                 .into(),
         );
+        if load.is_some() {
+            notes.push(
+                "grains from costs per surface cell and per DEM step measured on the default \
+                 main job (docs/performance.md); grains that move little cost less"
+                    .into(),
+            );
+        }
+        if deposition_grain_steps > 0.0 {
+            notes.push(format!(
+                "deposition estimated at {SETTLING_OVER_FREE_FALL} free-fall times of the \
+                 grain cloud; it ends when the settling criteria hold"
+            ));
+        }
     }
     Cost {
         steps,
+        grain_steps: coupled_grain_steps + deposition_grain_steps,
+        wall_parts,
         cell_updates,
         boundary_cells: boundary,
-        memory_bytes: g.memory_bytes,
+        // A deposition-only run allocates no lattice; its grains take a few hundred bytes each.
+        memory_bytes: if deposition_only {
+            None
+        } else {
+            g.memory_bytes
+        },
         vtk_files,
         output_bytes,
         throughput,

@@ -50,14 +50,16 @@ pub enum IoError {
     Checkpoint(#[from] crate::checkpoint::CheckpointError),
     /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
     #[error(
-        "run interrupted after step {step}; checkpoint written to {}: continue with \
+        "run interrupted {when}; checkpoint written to {}: continue with \
          `quicksand run --resume {}`",
         .checkpoint.display(),
         .folder.display()
     )]
     Interrupted {
-        /// Steps taken.
+        /// Fluid steps taken (0 while the deposit is being prepared).
         step: u64,
+        /// Where, in words ("after step 120", "during deposition, 0.035 s settled").
+        when: String,
         /// The checkpoint written.
         checkpoint: PathBuf,
         /// The output folder.

@@ -261,6 +261,7 @@ pub(crate) fn write_state(
 pub(crate) fn interrupted(out: &Path, step: u64) -> IoError {
     IoError::Interrupted {
         step,
+        when: format!("after step {step}"),
         checkpoint: out.join(CHECKPOINT_FILE),
         folder: out.to_path_buf(),
     }

@@ -21,7 +21,7 @@ use serde::Serialize;
 use std::sync::atomic::Ordering;
 
 use crate::atomic::write_atomic;
-use crate::checkpoint::{read_latest, CheckpointError, State};
+use crate::checkpoint::{check_scenario, read_latest, CheckpointError, State};
 use crate::coupled_scenario::Probe;
 use crate::run::{
     interrupted, list_checkpoints, write_fluid_vti, write_state, Progress, RunControl,
@@ -135,28 +135,30 @@ pub fn run_coupled_with(
     // The resolved scenario names the grain file by its absolute path, so that it can be run
     // again, or resumed, from the output folder.
     let mut scenario = scenario.clone();
-    let mut files = Vec::new();
-    let deposition = match (&scenario.deposit, control.resume) {
-        (Some(_), false) => Some(crate::run_shaking::prepare_deposit(
-            &mut scenario,
-            origin,
-            out,
-            &mut files,
-        )?),
-        (Some(_), true) => {
-            crate::run_shaking::use_prepared_deposit(&mut scenario, origin, out, &mut files)?;
-            None
-        }
-        (None, _) => None,
-    };
-    if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
-        let p = base_dir.join(&*file);
-        *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
-    }
     if let Some(sh) = scenario.shaking.as_mut() {
         if let crate::shaking_scenario::ExcitationSpec::Record { file, .. } = &mut sh.excitation {
             let p = base_dir.join(&*file);
             *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        }
+    }
+    let mut files = Vec::new();
+    let had_deposit = scenario.deposit.is_some();
+    let deposition = match had_deposit {
+        true => {
+            crate::run_shaking::deposition_phase(&mut scenario, origin, out, &mut files, &control)?
+        }
+        false => None,
+    };
+    if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
+        let p = base_dir.join(&*file);
+        *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        // A run resumed from its folder's resolved scenario.toml reads its own deposit.csv.
+        let own = std::fs::canonicalize(out.join("deposit.csv")).ok();
+        if !had_deposit && own.is_some_and(|o| o.display().to_string() == *file) {
+            files.push("deposit.csv".into());
+            if out.join("deposit.json").is_file() {
+                files.push("deposit.json".into());
+            }
         }
     }
     let scenario = &scenario;
@@ -184,7 +186,11 @@ pub fn run_coupled_with(
     // Of the model as built, so that a resumed run writes the same derived.json.
     let fluid_cells = model.lattice().fluid_cells();
     let start = if control.resume {
-        let latest = read_latest(out, Some(&resolved))?;
+        coupled_checkpoint(out, &resolved, had_deposit)?
+    } else {
+        None
+    };
+    let start = if let Some(latest) = start {
         if let Some(e) = &latest.skipped {
             tracing::warn!("{e}; resuming from {}", latest.path.display());
         }
@@ -422,6 +428,30 @@ pub fn run_coupled_with(
     let json = serde_json::to_string_pretty(&report).expect("plain data serialises");
     write_atomic(&out.join("summary.json"), json.as_bytes())?;
     Ok(report)
+}
+
+/// The checkpoint a resumed coupled run continues from, which must belong to the scenario
+/// `resolved`. A run that prepared its deposit (`had_deposit`) and was stopped before its first
+/// coupled checkpoint has none, or only its deposition's (kind "grains", left when stopped
+/// between writing deposit.csv and removing it): it starts its coupled part from step 0.
+fn coupled_checkpoint(
+    out: &Path,
+    resolved: &str,
+    had_deposit: bool,
+) -> Result<Option<crate::checkpoint::Latest>, IoError> {
+    match read_latest(out, None) {
+        Err(CheckpointError::File { source, .. })
+            if had_deposit && source.kind() == std::io::ErrorKind::NotFound =>
+        {
+            Ok(None)
+        }
+        Err(e) => Err(e.into()),
+        Ok(l) if had_deposit && matches!(l.checkpoint.state, State::Grains(_)) => Ok(None),
+        Ok(l) => {
+            check_scenario(&l.path, &l.checkpoint.scenario, resolved)?;
+            Ok(Some(l))
+        }
+    }
 }
 
 /// Translational plus rotational kinetic energy of the grains (J).

@@ -15,16 +15,21 @@
 //!   drainage time over loading period, and the rest of [`ShakingDerived`]).
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use quicksand_dem::SystemSnapshot;
 
 use quicksand_sim::CoupledModel;
 use quicksand_soil::column::{column_numbers, ColumnInputs, ColumnNumbers};
-use quicksand_soil::deposit::{prepare, DepositStats, SettleReport};
+use quicksand_soil::deposit::{DepositStats, Deposition, SettleReport};
 use quicksand_soil::deposit_csv::write_deposit_csv;
 use quicksand_soil::layers::{Layers, SpectralOptions};
 use quicksand_soil::shaking::{Phase, Schedule, ShakingJob};
 use serde::Serialize;
 
 use crate::atomic::write_atomic;
+use crate::checkpoint::{read_latest, CheckpointError, State, CHECKPOINT_FILE, PREVIOUS_FILE};
+use crate::run::{write_state, RunControl};
 use crate::scenario::Scenario;
 use crate::shaking_scenario::deposit_from_records;
 use crate::IoError;
@@ -42,14 +47,25 @@ pub struct DepositionReport {
     pub wall_s: f64,
 }
 
-/// Prepares the deposit of `scenario.deposit`, writes `deposit.csv` and `deposit.json` into
-/// `out`, and points the scenario's `grains.file` at the CSV (dropping `[deposit]`, so that the
-/// resolved scenario runs, and resumes, from the saved grains).
+/// Prepares the deposit of `scenario.deposit`, writes `deposit.json` and then `deposit.csv`
+/// into `out` (the CSV last: its presence means the phase is complete), and points the
+/// scenario's `grains.file` at the CSV (dropping `[deposit]`, so that the resolved scenario
+/// runs, and resumes, from the saved grains).
+///
+/// Settling proceeds one check interval at a time (`SettleCriteria::check_interval_s`).
+/// Between intervals a checkpoint of the grain system (kind "grains", saved with the scenario
+/// text `deposit_text`) is written when `stop` is set (the run then returns
+/// [`IoError::Interrupted`]) or `run.checkpoint_every_minutes` have passed; `from` continues
+/// from such a checkpoint's system. The checkpoints are removed once `deposit.csv` is written,
+/// since it replaces them. A resumed deposition ends bitwise as an uninterrupted one.
 pub fn prepare_deposit(
     scenario: &mut Scenario,
     origin: &str,
     out: &Path,
     files: &mut Vec<String>,
+    resume: Option<(&SystemSnapshot, &Path)>,
+    stop: Option<&AtomicBool>,
+    deposit_text: &str,
 ) -> Result<DepositionReport, IoError> {
     let spec = scenario.deposit_spec(origin)?;
     let level = scenario.deposit.as_ref().and_then(|d| d.level_height_m);
@@ -67,18 +83,61 @@ pub fn prepare_deposit(
         path: origin.to_string(),
         message: format!("deposit: {e}"),
     };
-    let mut prepared = prepare(&spec).map_err(soil_err)?;
+    let mut deposition = Deposition::begin(&spec).map_err(soil_err)?;
+    if let Some((snap, path)) = resume {
+        deposition
+            .restore(snap)
+            .map_err(|e| CheckpointError::Mismatch {
+                path: path.into(),
+                reason: e.to_string(),
+            })?;
+        tracing::info!(
+            "resuming the deposition from {} at {:.4e} s settled",
+            path.display(),
+            deposition.system().time_s()
+        );
+    }
+    let mut wall = crate::run::WallClock::new(scenario.run.checkpoint_every_minutes);
+    let mut last_log = std::time::Instant::now();
+    let settle = loop {
+        if let Some(r) = deposition.advance().map_err(soil_err)? {
+            break r;
+        }
+        let sys = deposition.system();
+        let stopped = stop.is_some_and(|s| s.load(Ordering::Relaxed));
+        if stopped || wall.due() {
+            write_state(out, deposit_text, 0, || {
+                State::Grains(Box::new(sys.snapshot()))
+            })?;
+        }
+        if stopped {
+            return Err(IoError::Interrupted {
+                step: 0,
+                when: format!("during deposition, {:.4e} s settled", sys.time_s()),
+                checkpoint: out.join(CHECKPOINT_FILE),
+                folder: out.to_path_buf(),
+            });
+        }
+        if last_log.elapsed().as_secs_f64() >= DEPOSITION_LOG_EVERY_S {
+            last_log = std::time::Instant::now();
+            let (ke, ub) = deposition.ratios();
+            tracing::info!(
+                "deposition: {:.4e} s settled ({} DEM steps), kinetic energy ratio {ke:.2e} \
+                 (target {:.1e}), unbalanced force ratio {ub:.2e} (target {:.1e})",
+                sys.time_s(),
+                sys.steps(),
+                spec.criteria.kinetic_energy_ratio,
+                spec.criteria.unbalanced_force_ratio
+            );
+        }
+    };
+    let mut prepared = deposition.finish(settle).map_err(soil_err)?;
     let removed = match level {
         Some(h) => prepared.deposit.level(h).map_err(soil_err)?,
         None => 0,
     };
     let limits = spec.max_void_ratio.zip(spec.min_void_ratio);
     let stats = prepared.deposit.stats(limits).map_err(soil_err)?;
-    let mut csv = Vec::new();
-    write_deposit_csv(&mut csv, &prepared.deposit.grains).map_err(soil_err)?;
-    let path = out.join("deposit.csv");
-    write_atomic(&path, &csv)?;
-    files.push("deposit.csv".into());
     let report = DepositionReport {
         stats,
         settle: prepared.settle,
@@ -87,7 +146,13 @@ pub fn prepare_deposit(
     };
     let json = serde_json::to_string_pretty(&report).expect("plain data serialises");
     write_atomic(&out.join("deposit.json"), json.as_bytes())?;
+    let mut csv = Vec::new();
+    write_deposit_csv(&mut csv, &prepared.deposit.grains).map_err(soil_err)?;
+    let path = out.join("deposit.csv");
+    write_atomic(&path, &csv)?;
+    files.push("deposit.csv".into());
     files.push("deposit.json".into());
+    remove_checkpoints(out)?;
     tracing::info!(
         "deposit: porosity {:.3}, void ratio {:.3}, coordination {:.2}, surface at {:.4e} m, \
          settled in {:.3} s simulated ({:.1} s wall)",
@@ -100,6 +165,129 @@ pub fn prepare_deposit(
     );
     point_at_deposit(scenario, origin, &path)?;
     Ok(report)
+}
+
+/// Seconds of wall time between the deposition's progress lines.
+const DEPOSITION_LOG_EVERY_S: f64 = 10.0;
+
+/// Removes the checkpoint files of `out` (those of a finished deposition).
+fn remove_checkpoints(out: &Path) -> Result<(), IoError> {
+    for name in [CHECKPOINT_FILE, PREVIOUS_FILE] {
+        let path = out.join(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => {
+                return Err(IoError::File {
+                    action: "cannot remove",
+                    path,
+                    source,
+                })
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The deposition phase of a run whose scenario has `[deposit]`: prepares the deposit
+/// ([`prepare_deposit`]), continuing a checkpointed deposition when resuming, or, when a resumed
+/// run's deposit is complete (`deposit.csv` present), uses it ([`use_prepared_deposit`]) and
+/// returns `None`. Either way `scenario` leaves resolved (`grains.file` names the CSV). Before
+/// settling starts the scenario is written as `scenario.toml`, so that a run stopped during
+/// deposition resumes from its folder.
+pub fn deposition_phase(
+    scenario: &mut Scenario,
+    origin: &str,
+    out: &Path,
+    files: &mut Vec<String>,
+    control: &RunControl<'_>,
+) -> Result<Option<DepositionReport>, IoError> {
+    if control.resume && out.join("deposit.csv").is_file() {
+        use_prepared_deposit(scenario, origin, out, files)?;
+        return Ok(None);
+    }
+    let deposit_text = toml::to_string_pretty(&*scenario).map_err(|e| IoError::Scenario {
+        path: origin.to_string(),
+        message: e.to_string(),
+    })?;
+    write_atomic(&out.join("scenario.toml"), deposit_text.as_bytes())?;
+    // A run stopped before its first deposition checkpoint starts its deposition again.
+    let latest = match control.resume {
+        true => match read_latest(out, Some(&deposit_text)) {
+            Err(CheckpointError::File { source, .. })
+                if source.kind() == std::io::ErrorKind::NotFound =>
+            {
+                None
+            }
+            r => Some(r?),
+        },
+        false => None,
+    };
+    let from = match latest {
+        Some(l) => Some((l.checkpoint.into_grains(&l.path)?, l.path)),
+        None => None,
+    };
+    let from = from.as_ref().map(|(s, p)| (s, p.as_path()));
+    prepare_deposit(
+        scenario,
+        origin,
+        out,
+        files,
+        from,
+        control.stop,
+        &deposit_text,
+    )
+    .map(Some)
+}
+
+/// What a deposition-only run (`run.stop_after = "deposition"`) writes as `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DepositionRun {
+    /// The deposition (`None` when a resumed run found it complete).
+    pub deposition: Option<DepositionReport>,
+    /// Grains in the deposit, base included.
+    pub grains: usize,
+    /// The files written, by name.
+    pub files: Vec<String>,
+}
+
+/// Runs only the deposition of a scenario with `[deposit]` (`run.stop_after =
+/// "deposition"`): `deposit.csv` and `deposit.json` as [`deposition_phase`] writes them, the
+/// deposit for ParaView as `deposit.vtu`, `scenario.toml` (as given, with `[deposit]`) and
+/// `summary.json`. Shaking runs reuse the deposit by naming `deposit.csv` as `grains.file`.
+pub fn run_deposition(
+    scenario: &Scenario,
+    origin: &str,
+    out: &Path,
+    control: RunControl<'_>,
+) -> Result<DepositionRun, IoError> {
+    let mut resolved = scenario.clone();
+    let mut files = Vec::new();
+    let deposition = deposition_phase(&mut resolved, origin, out, &mut files, &control)?;
+    files.push("scenario.toml".into());
+    let csv = out.join("deposit.csv");
+    let text = std::fs::read(&csv).map_err(|source| IoError::File {
+        action: "cannot read",
+        path: csv.clone(),
+        source,
+    })?;
+    let grains = quicksand_soil::deposit_csv::read_deposit_csv(text.as_slice()).map_err(|e| {
+        IoError::Scenario {
+            path: csv.display().to_string(),
+            message: e.to_string(),
+        }
+    })?;
+    crate::vtk_particles::write_deposit_vtu(&out.join("deposit.vtu"), &grains)?;
+    files.push("deposit.vtu".into());
+    files.push("summary.json".into());
+    let run = DepositionRun {
+        deposition,
+        grains: grains.len(),
+        files,
+    };
+    let json = serde_json::to_string_pretty(&run).expect("plain data serialises");
+    write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    Ok(run)
 }
 
 /// For a resumed run of a scenario with `[deposit]`: uses the `deposit.csv` its first part

@@ -81,6 +81,25 @@ pub struct RunSpec {
     /// with them writes the same files as one without.
     #[serde(default)]
     pub checkpoint_every_minutes: f64,
+    /// Where the run ends: `"end"` runs all `steps`; `"deposition"` stops once the
+    /// `[deposit]` is prepared (deposit.csv, deposit.json, deposit.vtu), for a deposit that
+    /// several shaking runs then share through `grains.file`. Default `"end"`.
+    #[serde(default = "default_stop_after", skip_serializing_if = "stops_at_end")]
+    pub stop_after: String,
+}
+
+fn default_stop_after() -> String {
+    "end".into()
+}
+fn stops_at_end(s: &str) -> bool {
+    s == "end"
+}
+
+impl RunSpec {
+    /// Whether the run ends after its deposition (`stop_after = "deposition"`).
+    pub fn deposition_only(&self) -> bool {
+        self.stop_after == "deposition"
+    }
 }
 
 fn default_csv_every() -> u64 {

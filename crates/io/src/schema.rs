@@ -280,6 +280,15 @@ pub fn scenario_schema() -> Vec<Field> {
                     "wall-clock minutes between checkpoints, besides checkpoint_every_steps; 0 \
                      writes none (a day-long run with 30 loses at most half an hour)",
                 ),
+                field(
+                    "stop_after",
+                    Kind::Choice(&["end", "deposition"]),
+                    "",
+                    Presence::Default("\"end\""),
+                    "\"deposition\" ends the run once the [deposit] is prepared (deposit.csv, \
+                     deposit.json, deposit.vtu; steps and the fluid are not used), for a deposit \
+                     that several shaking runs share through grains.file",
+                ),
             ]),
             "",
             Presence::Required,

@@ -25,6 +25,7 @@ use std::path::Path;
 
 use quicksand_dem::measure::contact_counts;
 use quicksand_dem::System;
+use quicksand_soil::deposit::DepositGrain;
 
 use crate::atomic::write_atomic;
 use crate::vtk::PvdSeries;
@@ -41,12 +42,13 @@ fn push_vectors(out: &mut String, name: &str, v: impl Iterator<Item = [f64; 3]>)
     out.push_str("        </DataArray>\n");
 }
 
-/// The `.vtu` document of the current state of `sys`.
-pub fn vtu_string(sys: &System) -> String {
-    let p = sys.particles();
-    let n = p.len();
-    let counts = contact_counts(sys);
-    let order = p.index_of_id();
+/// A `.vtu` document of `n` points, one vertex cell each: `point_data` writes the
+/// `<DataArray>`s of the point data, `positions` gives the points in the same order.
+fn points_vtu(
+    n: usize,
+    point_data: impl FnOnce(&mut String),
+    positions: impl Iterator<Item = [f64; 3]>,
+) -> String {
     let mut s = String::with_capacity(256 + n * 400);
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str(
@@ -58,45 +60,10 @@ pub fn vtu_string(sys: &System) -> String {
         "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
     );
     s.push_str("      <PointData Scalars=\"radius_m\" Vectors=\"velocity_m_s\">\n");
-    s.push_str("        <DataArray type=\"UInt32\" Name=\"id\" format=\"ascii\">\n");
-    for &i in &order {
-        let _ = writeln!(s, "          {}", p.id[i]);
-    }
-    s.push_str("        </DataArray>\n");
-    s.push_str("        <DataArray type=\"Float64\" Name=\"radius_m\" format=\"ascii\">\n");
-    for &i in &order {
-        let _ = writeln!(s, "          {:?}", p.radius_m[i]);
-    }
-    s.push_str("        </DataArray>\n");
-    push_vectors(
-        &mut s,
-        "velocity_m_s",
-        order.iter().map(|&i| p.velocity_m_s[i].to_array()),
-    );
-    push_vectors(
-        &mut s,
-        "angular_velocity_rad_s",
-        order
-            .iter()
-            .map(|&i| p.angular_velocity_rad_s[i].to_array()),
-    );
-    push_vectors(
-        &mut s,
-        "force_n",
-        order.iter().map(|&i| p.force_n[i].to_array()),
-    );
-    s.push_str("        <DataArray type=\"UInt32\" Name=\"coordination\" format=\"ascii\">\n");
-    for &i in &order {
-        let _ = writeln!(s, "          {}", counts[i]);
-    }
-    s.push_str("        </DataArray>\n");
+    point_data(&mut s);
     s.push_str("      </PointData>\n");
     s.push_str("      <Points>\n");
-    push_vectors(
-        &mut s,
-        "position_m",
-        order.iter().map(|&i| p.position_m[i].to_array()),
-    );
+    push_vectors(&mut s, "position_m", positions);
     s.push_str("      </Points>\n");
     s.push_str("      <Cells>\n");
     s.push_str("        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
@@ -119,6 +86,101 @@ pub fn vtu_string(sys: &System) -> String {
     s.push_str("  </UnstructuredGrid>\n");
     s.push_str("</VTKFile>\n");
     s
+}
+
+fn push_scalars(out: &mut String, ty: &str, name: &str, v: impl Iterator<Item = String>) {
+    let _ = writeln!(
+        out,
+        "        <DataArray type=\"{ty}\" Name=\"{name}\" format=\"ascii\">"
+    );
+    for x in v {
+        let _ = writeln!(out, "          {x}");
+    }
+    out.push_str("        </DataArray>\n");
+}
+
+/// The `.vtu` document of the current state of `sys`.
+pub fn vtu_string(sys: &System) -> String {
+    let p = sys.particles();
+    let counts = contact_counts(sys);
+    let order = p.index_of_id();
+    points_vtu(
+        p.len(),
+        |s| {
+            push_scalars(
+                s,
+                "UInt32",
+                "id",
+                order.iter().map(|&i| p.id[i].to_string()),
+            );
+            push_scalars(
+                s,
+                "Float64",
+                "radius_m",
+                order.iter().map(|&i| format!("{:?}", p.radius_m[i])),
+            );
+            push_vectors(
+                s,
+                "velocity_m_s",
+                order.iter().map(|&i| p.velocity_m_s[i].to_array()),
+            );
+            push_vectors(
+                s,
+                "angular_velocity_rad_s",
+                order
+                    .iter()
+                    .map(|&i| p.angular_velocity_rad_s[i].to_array()),
+            );
+            push_vectors(s, "force_n", order.iter().map(|&i| p.force_n[i].to_array()));
+            push_scalars(
+                s,
+                "UInt32",
+                "coordination",
+                order.iter().map(|&i| counts[i].to_string()),
+            );
+        },
+        order.iter().map(|&i| p.position_m[i].to_array()),
+    )
+}
+
+/// The `.vtu` document of a prepared deposit (`deposit.vtu`): point data `id` (row of
+/// deposit.csv, from 0), `radius_m`, `velocity_m_s`, `angular_velocity_rad_s` and `fixed` (1
+/// for a glued base grain).
+pub fn deposit_vtu_string(grains: &[DepositGrain]) -> String {
+    points_vtu(
+        grains.len(),
+        |s| {
+            push_scalars(s, "UInt32", "id", (0..grains.len()).map(|k| k.to_string()));
+            push_scalars(
+                s,
+                "Float64",
+                "radius_m",
+                grains.iter().map(|g| format!("{:?}", g.radius_m)),
+            );
+            push_vectors(
+                s,
+                "velocity_m_s",
+                grains.iter().map(|g| g.velocity_m_s.to_array()),
+            );
+            push_vectors(
+                s,
+                "angular_velocity_rad_s",
+                grains.iter().map(|g| g.angular_velocity_rad_s.to_array()),
+            );
+            push_scalars(
+                s,
+                "UInt8",
+                "fixed",
+                grains.iter().map(|g| u8::from(g.fixed).to_string()),
+            );
+        },
+        grains.iter().map(|g| g.position_m.to_array()),
+    )
+}
+
+/// Writes [`deposit_vtu_string`] to `path`, atomically.
+pub fn write_deposit_vtu(path: &Path, grains: &[DepositGrain]) -> Result<(), IoError> {
+    write_atomic(path, deposit_vtu_string(grains).as_bytes())
 }
 
 /// One row of the contact network, oriented from grain `a` (the smaller id of a pair).

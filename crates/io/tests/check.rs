@@ -229,6 +229,7 @@ vtk_every_steps = 5
 guard_every_steps = 5
 checkpoint_every_steps = 0
 checkpoint_every_minutes = 30.0
+stop_after = "end"
 [domain]
 cells = [4, 4, 4]
 x_min = { kind = "pressure", excess_pressure_pa = 0.0 }
@@ -510,4 +511,34 @@ radius_m = 3.0e-4
         v.contains("grain 2 reaches") && v.contains("z_min wall"),
         "{v}"
     );
+}
+
+#[test]
+fn the_wall_time_estimate_counts_grains_and_deposition_and_a_deposition_only_run_no_fluid() {
+    let r = check_text(
+        DEFAULT_SCENARIO,
+        "default.toml",
+        ThroughputChoice::CachedOrCalibrate,
+    );
+    let c = r.cost.expect("a runnable scenario has a cost");
+    let (w, p) = (c.wall_s.unwrap(), c.wall_parts.unwrap());
+    assert!(p.fluid_s > 0.0 && p.grain_surfaces_s > 0.0 && p.dem_s > 0.0);
+    assert!(p.deposition_s > 0.0, "the default prepares its deposit");
+    let sum = p.fluid_s + p.grain_surfaces_s + p.dem_s + p.deposition_s;
+    assert!((w - sum).abs() <= 1e-12 * w, "{w} vs {sum}");
+    // 400 grains x 2 sub-steps x 25,000 coupled steps, plus the base grains and the deposition.
+    assert!(c.grain_steps > 2.0e7, "{}", c.grain_steps);
+
+    let only = DEFAULT_SCENARIO.replace("[run]\n", "[run]\nstop_after = \"deposition\"\n");
+    let r = check_text(&only, "only.toml", ThroughputChoice::CachedOrCalibrate);
+    assert!(r.runnable(), "{:?}", r.problems);
+    let c = r.cost.unwrap();
+    let p = c.wall_parts.unwrap();
+    assert_eq!(c.steps, 0);
+    assert_eq!(c.vtk_files, 0);
+    assert!(p.fluid_s == 0.0 && p.grain_surfaces_s == 0.0 && p.dem_s == 0.0);
+    assert!(p.deposition_s > 0.0);
+
+    let stray = FLUID_EXAMPLE.replace("[run]\n", "[run]\nstop_after = \"deposition\"\n");
+    assert!(keys(&check(&stray)).contains(&"run.stop_after"));
 }

@@ -1,15 +1,21 @@
 //! A shaking run (deposit preparation, rest, shaking, dissipation) stopped as by SIGINT in each
 //! phase and resumed from its checkpoint writes the same files, byte for byte, as the run that
-//! never stopped (timings aside). The stops fall before, across and after the rest-to-shaking
-//! and shaking-to-dissipation phase changes.
+//! never stopped (timings aside). The stops fall during the deposition, across the
+//! deposition-to-saturation change, before, across and after the rest-to-shaking and
+//! shaking-to-dissipation phase changes; a deposition-only run (`run.stop_after =
+//! "deposition"`) resumed from its checkpoint prepares the same deposit.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use quicksand_io::run::RunControl;
 use quicksand_io::run_coupled::run_coupled;
+use quicksand_io::run_shaking::run_deposition;
 use quicksand_io::scenario::Scenario;
+use quicksand_io::IoError;
 
 mod common;
+use common::Stop;
 
 /// 40 grains in a 4 mm x 4 mm column at 6 cells per diameter in a 50-g model: rest 42 fluid
 /// steps, one cycle of a 50 Hz prototype (2,500 Hz model) sine, 126 steps, then dissipation.
@@ -105,4 +111,129 @@ fn a_stopped_and_resumed_shaking_run_writes_the_same_files() {
         let got = contents(dir.path());
         common::assert_same_files(&got, &expected, &format!("stopped at {stop_at}"));
     }
+}
+
+/// The straight run's files.
+fn straight(s: &Scenario) -> BTreeMap<String, Vec<u8>> {
+    let dir = tempfile::tempdir().unwrap();
+    run_coupled(&s.clone(), "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
+    contents(dir.path())
+}
+
+#[test]
+fn a_run_stopped_during_its_deposition_resumes_to_the_same_files() {
+    let s = Scenario::parse(SCENARIO, "s.toml").unwrap();
+    let expected = straight(&s);
+    // Twice in the deposition (each resumed part settles one interval and stops), then in the
+    // coupled part at step 60.
+    let (dir, said) =
+        common::stopped_and_resumed_with(&s, "s.toml", &[Stop::Now, Stop::Now, Stop::AtStep(60)]);
+    assert!(said[0].contains("during deposition"), "{}", said[0]);
+    assert!(said[1].contains("during deposition"), "{}", said[1]);
+    assert!(said[2].contains("after step 62"), "{}", said[2]);
+    common::assert_same_files(&contents(dir.path()), &expected, "stopped in deposition");
+}
+
+#[test]
+fn a_run_stopped_after_writing_its_deposit_but_before_removing_the_deposition_checkpoint_resumes() {
+    let s = Scenario::parse(SCENARIO, "s.toml").unwrap();
+    let finished = tempfile::tempdir().unwrap();
+    run_coupled(
+        &s,
+        "s.toml",
+        finished.path(),
+        finished.path(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let expected = contents(finished.path());
+    // A deposition checkpoint, then deposit.json and deposit.csv as a finished deposition
+    // writes them: the state of a run killed just before it removes its checkpoint.
+    let dir = tempfile::tempdir().unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(true);
+    let control = RunControl {
+        resume: false,
+        stop: Some(&stop),
+    };
+    let e = quicksand_io::run_coupled::run_coupled_with(
+        &s,
+        "s.toml",
+        dir.path(),
+        dir.path(),
+        &mut |_, _| {},
+        control,
+    )
+    .unwrap_err();
+    assert!(matches!(e, IoError::Interrupted { step: 0, .. }), "{e}");
+    for name in ["deposit.json", "deposit.csv"] {
+        std::fs::copy(finished.path().join(name), dir.path().join(name)).unwrap();
+    }
+    let control = RunControl {
+        resume: true,
+        stop: None,
+    };
+    quicksand_io::run_coupled::run_coupled_with(
+        &s,
+        "s.toml",
+        dir.path(),
+        dir.path(),
+        &mut |_, _| {},
+        control,
+    )
+    .unwrap();
+    common::assert_same_files(
+        &contents(dir.path()),
+        &expected,
+        "deposition checkpoint left",
+    );
+}
+
+#[test]
+fn a_deposition_only_run_resumed_prepares_the_deposit_of_the_shaking_run() {
+    let s = Scenario::parse(SCENARIO, "s.toml").unwrap();
+    let expected = straight(&s);
+    let mut only = s.clone();
+    only.run.stop_after = "deposition".into();
+    let dir = tempfile::tempdir().unwrap();
+    for resume in [false, true] {
+        let stop = std::sync::atomic::AtomicBool::new(true);
+        let control = RunControl {
+            resume,
+            stop: Some(&stop),
+        };
+        let e = run_deposition(&only, "s.toml", dir.path(), control).unwrap_err();
+        assert!(e.to_string().contains("during deposition"), "{e}");
+    }
+    let control = RunControl {
+        resume: true,
+        stop: None,
+    };
+    let run = run_deposition(&only, "s.toml", dir.path(), control).unwrap();
+    let got = contents(dir.path());
+    assert!(
+        got["deposit.csv"] == expected["deposit.csv"],
+        "deposit.csv differs"
+    );
+    assert!(
+        got["deposit.json"] == expected["deposit.json"],
+        "deposit.json differs"
+    );
+    assert!(
+        !got.contains_key("checkpoint.qsc"),
+        "the deposition checkpoint is left"
+    );
+    let mut names: Vec<&str> = run.files.iter().map(|f| f.as_str()).collect();
+    names.sort();
+    let mut present: Vec<&str> = got
+        .keys()
+        .map(|k| k.as_str())
+        .filter(|k| *k != "summary.json")
+        .collect();
+    present.push("summary.json");
+    present.sort();
+    assert_eq!(names, present, "summary.json lists the files written");
+    assert!(
+        run.grains > 40,
+        "the deposit has its 40 grains and a rough base"
+    );
 }

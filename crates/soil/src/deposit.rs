@@ -802,33 +802,48 @@ pub fn settle(
             reason: "must be finite and > 0",
         });
     }
-    let dt = sys.config().time_step_s;
-    let every = ((criteria.check_interval_s / dt).round() as usize).max(1);
-    let t0 = sys.time_s();
-    let s0 = sys.steps();
+    let (t0, s0) = (sys.time_s(), sys.steps());
     loop {
-        sys.run(every);
-        sys.ensure_forces();
-        let (ke, ub) = settle_ratios(sys, d50_m);
-        let elapsed = sys.time_s() - t0;
-        if ke <= criteria.kinetic_energy_ratio && ub <= criteria.unbalanced_force_ratio {
-            return Ok(SettleReport {
-                time_s: elapsed,
-                steps: sys.steps() - s0,
-                kinetic_energy_ratio: ke,
-                unbalanced_force_ratio: ub,
-            });
-        }
-        if elapsed >= criteria.max_time_s || ke.is_nan() {
-            return Err(SoilError::NotSettled {
-                time_s: elapsed,
-                kinetic_ratio: ke,
-                kinetic_threshold: criteria.kinetic_energy_ratio,
-                unbalanced_ratio: ub,
-                unbalanced_threshold: criteria.unbalanced_force_ratio,
-            });
+        if let Some(r) = settle_interval(sys, criteria, d50_m, t0, s0)? {
+            return Ok(r);
         }
     }
+}
+
+/// One check interval of [`settle`] counted from simulated time `t0_s` and step `s0`: runs the
+/// interval, then returns the report if the criteria hold, an error if the time is up, and
+/// `None` to go on.
+fn settle_interval(
+    sys: &mut System,
+    criteria: &SettleCriteria,
+    d50_m: f64,
+    t0_s: f64,
+    s0: u64,
+) -> Result<Option<SettleReport>, SoilError> {
+    let dt = sys.config().time_step_s;
+    let every = ((criteria.check_interval_s / dt).round() as usize).max(1);
+    sys.run(every);
+    sys.ensure_forces();
+    let (ke, ub) = settle_ratios(sys, d50_m);
+    let elapsed = sys.time_s() - t0_s;
+    if ke <= criteria.kinetic_energy_ratio && ub <= criteria.unbalanced_force_ratio {
+        return Ok(Some(SettleReport {
+            time_s: elapsed,
+            steps: sys.steps() - s0,
+            kinetic_energy_ratio: ke,
+            unbalanced_force_ratio: ub,
+        }));
+    }
+    if elapsed >= criteria.max_time_s || ke.is_nan() {
+        return Err(SoilError::NotSettled {
+            time_s: elapsed,
+            kinetic_ratio: ke,
+            kinetic_threshold: criteria.kinetic_energy_ratio,
+            unbalanced_ratio: ub,
+            unbalanced_threshold: criteria.unbalanced_force_ratio,
+        });
+    }
+    Ok(None)
 }
 
 /// (kinetic energy ratio, unbalanced-force ratio) of a system, see [`SettleCriteria`]. The
@@ -881,100 +896,161 @@ pub struct Prepared {
 }
 
 /// Prepares a deposit: sizes, random cloud, settling and statistics. Deterministic for a given
-/// spec (seed included) whatever the thread count (the grain solver is).
+/// spec (seed included) whatever the thread count (the grain solver is). The same as
+/// [`Deposition::begin`] followed by [`Deposition::advance`] until it reports.
 pub fn prepare(spec: &DepositSpec) -> Result<Prepared, SoilError> {
-    spec.validate()?;
-    let limits = void_ratio_limits(spec.max_void_ratio, spec.min_void_ratio)?;
-    let sampler = spec.gradation.sampler()?;
-    let mut rng = SplitMix64::new(spec.seed);
-    let diameters = sampler.sample_diameters_m(spec.grain_count, &mut rng);
-    let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
-    let d50 = mass_percentile_diameter_m(&diameters, 50.0).unwrap_or(diameters[0]);
-    let base_grains = match spec.base {
-        Base::Wall => Vec::new(),
-        Base::Rough {
-            diameter_m,
-            attempts,
-        } => rough_base(
-            spec.length_x_m,
-            spec.length_y_m,
-            diameter_m,
-            attempts,
-            &mut rng,
-        ),
-    };
-    let base_level = base_grains
-        .iter()
-        .map(|g| g.position_m.z + g.radius_m)
-        .fold(0.0, f64::max);
-    let area = spec.length_x_m * spec.length_y_m;
-    let v_solid: f64 = radii
-        .iter()
-        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-        .sum();
-    let d_max = 2.0 * radii.iter().fold(0.0f64, |a, &b| a.max(b));
-    let height = (v_solid / (area * spec.generation_solid_fraction)).max(2.0 * d_max);
-    let region = PlacementBox {
-        length_x_m: spec.length_x_m,
-        length_y_m: spec.length_y_m,
-        z_lo_m: base_level,
-        z_hi_m: base_level + height,
-    };
-    let free = place_random(&radii, &region, &base_grains, 10_000, &mut rng)?;
-    let mut deposit = Deposit {
-        length_x_m: spec.length_x_m,
-        length_y_m: spec.length_y_m,
-        base_level_m: base_level,
-        grains: base_grains.into_iter().chain(free).collect(),
-    };
-    let (material, law) = match spec.hertz {
-        Some(h) => (
-            Material {
-                density_kg_m3: spec.grain_density_kg_m3,
-                youngs_modulus_pa: h.youngs_modulus_pa,
-                poisson_ratio: h.poisson_ratio,
-            },
-            ContactLaw::hertz_mindlin(spec.restitution, spec.deposition_friction),
-        ),
-        None => (
-            Material {
-                density_kg_m3: spec.grain_density_kg_m3,
-                youngs_modulus_pa: 1e7,
-                poisson_ratio: 0.3,
-            },
-            ContactLaw::linear_frictional(
-                spec.normal_stiffness_n_per_m,
-                spec.restitution,
-                spec.deposition_friction,
+    let mut d = Deposition::begin(spec)?;
+    loop {
+        if let Some(r) = d.advance()? {
+            return d.finish(r);
+        }
+    }
+}
+
+/// A deposit being prepared, one settling check interval at a time, so that a run can write
+/// checkpoints and report progress between intervals. The grain system is the whole state:
+/// [`Deposition::begin`] on the same spec rebuilds the rest (sizes, cloud and base come from
+/// the seed), so restoring a [`System::snapshot`] into a new `Deposition` continues the
+/// settling exactly.
+#[derive(Debug, Clone)]
+pub struct Deposition {
+    deposit: Deposit,
+    system: System,
+    d50_m: f64,
+    limits: Option<(f64, f64)>,
+    criteria: SettleCriteria,
+}
+
+impl Deposition {
+    /// Sizes the grains, places the random cloud (and the rough base) and builds the settling
+    /// grain system at time 0.
+    pub fn begin(spec: &DepositSpec) -> Result<Self, SoilError> {
+        spec.validate()?;
+        let limits = void_ratio_limits(spec.max_void_ratio, spec.min_void_ratio)?;
+        let sampler = spec.gradation.sampler()?;
+        let mut rng = SplitMix64::new(spec.seed);
+        let diameters = sampler.sample_diameters_m(spec.grain_count, &mut rng);
+        let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
+        let d50 = mass_percentile_diameter_m(&diameters, 50.0).unwrap_or(diameters[0]);
+        let base_grains = match spec.base {
+            Base::Wall => Vec::new(),
+            Base::Rough {
+                diameter_m,
+                attempts,
+            } => rough_base(
+                spec.length_x_m,
+                spec.length_y_m,
+                diameter_m,
+                attempts,
+                &mut rng,
             ),
-        ),
-    };
-    let d_min = diameters.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-    let mut cfg = DemConfig::new(spec.length_x_m, spec.length_y_m, 1e-12, 0.1 * d_min);
-    cfg.gravity_m_s2 = DVec3::new(0.0, 0.0, -spec.settling_gravity_m_s2());
-    cfg.local_damping = spec.local_damping;
-    let mut sys = System::new(
-        cfg,
-        vec![material],
-        &[PairContactLaw {
-            material_a: 0,
-            material_b: 0,
-            law,
-        }],
-        &deposit.particle_specs(0),
-        vec![Wall::fixed(DVec3::ZERO, DVec3::Z, 0)],
-    )?;
-    let (critical, _) = sys.critical_time_step();
-    sys.set_time_step(spec.time_step_fraction * critical)?;
-    let report = settle(&mut sys, &spec.criteria, d50)?;
-    deposit.update_from_system(&sys)?;
-    let stats = deposit.stats(limits)?;
-    Ok(Prepared {
-        deposit,
-        stats,
-        settle: report,
-        system: sys,
-    })
+        };
+        let base_level = base_grains
+            .iter()
+            .map(|g| g.position_m.z + g.radius_m)
+            .fold(0.0, f64::max);
+        let area = spec.length_x_m * spec.length_y_m;
+        let v_solid: f64 = radii
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .sum();
+        let d_max = 2.0 * radii.iter().fold(0.0f64, |a, &b| a.max(b));
+        let height = (v_solid / (area * spec.generation_solid_fraction)).max(2.0 * d_max);
+        let region = PlacementBox {
+            length_x_m: spec.length_x_m,
+            length_y_m: spec.length_y_m,
+            z_lo_m: base_level,
+            z_hi_m: base_level + height,
+        };
+        let free = place_random(&radii, &region, &base_grains, 10_000, &mut rng)?;
+        let deposit = Deposit {
+            length_x_m: spec.length_x_m,
+            length_y_m: spec.length_y_m,
+            base_level_m: base_level,
+            grains: base_grains.into_iter().chain(free).collect(),
+        };
+        let (material, law) = match spec.hertz {
+            Some(h) => (
+                Material {
+                    density_kg_m3: spec.grain_density_kg_m3,
+                    youngs_modulus_pa: h.youngs_modulus_pa,
+                    poisson_ratio: h.poisson_ratio,
+                },
+                ContactLaw::hertz_mindlin(spec.restitution, spec.deposition_friction),
+            ),
+            None => (
+                Material {
+                    density_kg_m3: spec.grain_density_kg_m3,
+                    youngs_modulus_pa: 1e7,
+                    poisson_ratio: 0.3,
+                },
+                ContactLaw::linear_frictional(
+                    spec.normal_stiffness_n_per_m,
+                    spec.restitution,
+                    spec.deposition_friction,
+                ),
+            ),
+        };
+        let d_min = diameters.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let mut cfg = DemConfig::new(spec.length_x_m, spec.length_y_m, 1e-12, 0.1 * d_min);
+        cfg.gravity_m_s2 = DVec3::new(0.0, 0.0, -spec.settling_gravity_m_s2());
+        cfg.local_damping = spec.local_damping;
+        let mut sys = System::new(
+            cfg,
+            vec![material],
+            &[PairContactLaw {
+                material_a: 0,
+                material_b: 0,
+                law,
+            }],
+            &deposit.particle_specs(0),
+            vec![Wall::fixed(DVec3::ZERO, DVec3::Z, 0)],
+        )?;
+        let (critical, _) = sys.critical_time_step();
+        sys.set_time_step(spec.time_step_fraction * critical)?;
+        Ok(Self {
+            deposit,
+            system: sys,
+            d50_m: d50,
+            limits,
+            criteria: spec.criteria,
+        })
+    }
+
+    /// The settling grains.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// (kinetic energy ratio, unbalanced-force ratio) now, see [`SettleCriteria`].
+    pub fn ratios(&self) -> (f64, f64) {
+        settle_ratios(&self.system, self.d50_m)
+    }
+
+    /// Continues from a snapshot of this deposition's system (taken between intervals).
+    pub fn restore(&mut self, snap: &quicksand_dem::SystemSnapshot) -> Result<(), SoilError> {
+        self.system.restore(snap)?;
+        Ok(())
+    }
+
+    /// Runs one check interval of the settling ([`SettleCriteria::check_interval_s`]); returns
+    /// the report once the criteria hold, and an error when [`SettleCriteria::max_time_s`]
+    /// passes without.
+    pub fn advance(&mut self) -> Result<Option<SettleReport>, SoilError> {
+        settle_interval(&mut self.system, &self.criteria, self.d50_m, 0.0, 0)
+    }
+
+    /// The settled deposit, with the report [`Deposition::advance`] returned.
+    pub fn finish(mut self, report: SettleReport) -> Result<Prepared, SoilError> {
+        self.deposit.update_from_system(&self.system)?;
+        let stats = self.deposit.stats(self.limits)?;
+        Ok(Prepared {
+            deposit: self.deposit,
+            stats,
+            settle: report,
+            system: self.system,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -1,4 +1,5 @@
-//! Helpers shared by the coupled and shaking resume tests.
+//! Helpers shared by the coupled and shaking resume tests (each test file uses a part).
+#![allow(dead_code)]
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -8,29 +9,59 @@ use quicksand_io::run_coupled::run_coupled_with;
 use quicksand_io::scenario::Scenario;
 use quicksand_io::IoError;
 
+/// Where a run is stopped, as by SIGINT.
+#[derive(Debug, Clone, Copy)]
+pub enum Stop {
+    /// At the first chance: after the first settling interval of a deposition, or after the
+    /// first coupled step.
+    Now,
+    /// Once this many fluid steps are done.
+    AtStep(u64),
+}
+
 /// Runs `s` into a fresh folder, stopped (as by SIGINT) once `stop_at` fluid steps are done,
 /// then resumes it there to the end; returns the folder.
 pub fn stopped_and_resumed(s: &Scenario, origin: &str, stop_at: u64) -> tempfile::TempDir {
+    stopped_and_resumed_at(s, origin, &[Stop::AtStep(stop_at)])
+}
+
+/// Runs `s` into a fresh folder stopped at the first of `stops`, resumes it and stops it at
+/// the next, and so on, then resumes it to the end; returns the folder and the interruption
+/// messages.
+pub fn stopped_and_resumed_at(s: &Scenario, origin: &str, stops: &[Stop]) -> tempfile::TempDir {
+    stopped_and_resumed_with(s, origin, stops).0
+}
+
+/// [`stopped_and_resumed_at`], also returning the interruption messages.
+pub fn stopped_and_resumed_with(
+    s: &Scenario,
+    origin: &str,
+    stops: &[Stop],
+) -> (tempfile::TempDir, Vec<String>) {
     let dir = tempfile::tempdir().unwrap();
-    let stop = AtomicBool::new(false);
-    let mut progress = |done: u64, _| {
-        if done >= stop_at {
-            stop.store(true, Ordering::Relaxed);
-        }
-    };
-    let control = RunControl {
-        resume: false,
-        stop: Some(&stop),
-    };
-    let e =
-        run_coupled_with(s, origin, dir.path(), dir.path(), &mut progress, control).unwrap_err();
-    assert!(matches!(e, IoError::Interrupted { .. }), "{e}");
+    let mut said = Vec::new();
+    for (k, &at) in stops.iter().enumerate() {
+        let stop = AtomicBool::new(matches!(at, Stop::Now));
+        let mut progress = |done: u64, _| {
+            if matches!(at, Stop::AtStep(n) if done >= n) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        };
+        let control = RunControl {
+            resume: k > 0,
+            stop: Some(&stop),
+        };
+        let e = run_coupled_with(s, origin, dir.path(), dir.path(), &mut progress, control)
+            .unwrap_err();
+        assert!(matches!(e, IoError::Interrupted { .. }), "{e}");
+        said.push(e.to_string());
+    }
     let control = RunControl {
         resume: true,
         stop: None,
     };
     run_coupled_with(s, origin, dir.path(), dir.path(), &mut |_, _| {}, control).unwrap();
-    dir
+    (dir, said)
 }
 
 /// Requires the same file names and, checkpoints aside, the same bytes.
