@@ -23,3 +23,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     drop(f);
     fs::rename(&tmp, path).map_err(err)
 }
+
+/// Removes the temporary files (`*.tmp`) a killed run may have left in `dir` while writing a
+/// file atomically; returns how many. Called when a run resumes: none of them holds a result.
+pub fn remove_temporaries(dir: &Path) -> Result<usize, IoError> {
+    let err = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| IoError::File {
+            action: "cannot clean",
+            path,
+            source,
+        }
+    };
+    let mut n = 0;
+    for entry in fs::read_dir(dir).map_err(err(dir))? {
+        let path = entry.map_err(err(dir))?.path();
+        if path.is_file() && path.extension().is_some_and(|e| e == "tmp") {
+            fs::remove_file(&path).map_err(err(&path))?;
+            tracing::info!("removed {}, left by an interrupted write", path.display());
+            n += 1;
+        }
+    }
+    Ok(n)
+}

@@ -130,6 +130,7 @@ pub fn run_fluid_with(
         message: e.to_string(),
     })?;
     let start = if control.resume {
+        crate::atomic::remove_temporaries(out)?;
         resume_fluid(&mut built.model, out, &resolved)?
     } else {
         0

@@ -132,6 +132,9 @@ pub fn run_coupled_with(
     progress: Progress<'_>,
     control: RunControl<'_>,
 ) -> Result<CoupledReport, IoError> {
+    if control.resume {
+        crate::atomic::remove_temporaries(out)?;
+    }
     // The resolved scenario names the grain file by its absolute path, so that it can be run
     // again, or resumed, from the output folder.
     let mut scenario = scenario.clone();
@@ -149,12 +152,15 @@ pub fn run_coupled_with(
         }
         false => None,
     };
+    // Whether the grains are the deposit this run prepared (now or before it was resumed).
+    let mut own_deposit = had_deposit;
     if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
         let p = base_dir.join(&*file);
         *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
         // A run resumed from its folder's resolved scenario.toml reads its own deposit.csv.
         let own = std::fs::canonicalize(out.join("deposit.csv")).ok();
         if !had_deposit && own.is_some_and(|o| o.display().to_string() == *file) {
+            own_deposit = true;
             files.push("deposit.csv".into());
             if out.join("deposit.json").is_file() {
                 files.push("deposit.json".into());
@@ -186,7 +192,7 @@ pub fn run_coupled_with(
     // Of the model as built, so that a resumed run writes the same derived.json.
     let fluid_cells = model.lattice().fluid_cells();
     let start = if control.resume {
-        coupled_checkpoint(out, &resolved, had_deposit)?
+        coupled_checkpoint(out, &resolved, own_deposit)?
     } else {
         None
     };
@@ -431,9 +437,10 @@ pub fn run_coupled_with(
 }
 
 /// The checkpoint a resumed coupled run continues from, which must belong to the scenario
-/// `resolved`. A run that prepared its deposit (`had_deposit`) and was stopped before its first
-/// coupled checkpoint has none, or only its deposition's (kind "grains", left when stopped
-/// between writing deposit.csv and removing it): it starts its coupled part from step 0.
+/// `resolved`. A run that prepared its deposit (`had_deposit`; also when resumed from the
+/// resolved scenario, which names that deposit's CSV) and was stopped before its first coupled
+/// checkpoint has none, or only its deposition's (kind "grains", left when stopped between
+/// writing deposit.csv and removing it): it starts its coupled part from step 0.
 fn coupled_checkpoint(
     out: &Path,
     resolved: &str,

@@ -261,6 +261,9 @@ pub fn run_deposition(
     out: &Path,
     control: RunControl<'_>,
 ) -> Result<DepositionRun, IoError> {
+    if control.resume {
+        crate::atomic::remove_temporaries(out)?;
+    }
     let mut resolved = scenario.clone();
     let mut files = Vec::new();
     let deposition = deposition_phase(&mut resolved, origin, out, &mut files, &control)?;
