@@ -183,3 +183,25 @@ fn wall_clock_checkpoints_are_written_and_change_no_result() {
         assert!(got[name] == *bytes, "{name} differs");
     }
 }
+
+#[test]
+fn a_write_failing_mid_run_stops_it_naming_the_path_and_the_last_checkpoint_resumes_it() {
+    let expected = straight();
+    let dir = tempfile::tempdir().unwrap();
+    // The VTK file of step 24 cannot be written, as on a full disk: a folder stands where its
+    // temporary file goes (permissions would not stop root).
+    let blocked = dir.path().join("fluid_000024.vti.tmp");
+    std::fs::create_dir(&blocked).unwrap();
+    let e = run_fluid(&scenario(), "resume.toml", dir.path(), &mut |_, _| {}).unwrap_err();
+    assert!(
+        matches!(&e, IoError::File { path, .. } if path.ends_with("fluid_000024.vti")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("fluid_000024.vti"), "{e}");
+    // The checkpoint of step 20 is intact and continues the run to the same files.
+    let ck = dir.path().join(CHECKPOINT_FILE);
+    quicksand_io::checkpoint::read_checkpoint(&ck, None).unwrap();
+    std::fs::remove_dir(&blocked).unwrap();
+    resume(dir.path());
+    assert_eq!(contents(dir.path()), expected);
+}
