@@ -1,6 +1,6 @@
-//! A coupled run (fluid and moving grains) stopped as by SIGINT and resumed from its checkpoint
-//! writes the same files, byte for byte, as the run that never stopped (timings in summary.json
-//! aside).
+//! A coupled run (fluid and moving grains, momentum exchange or partially saturated cells)
+//! stopped as by SIGINT and resumed from its checkpoint writes the same files, byte for byte, as
+//! the run that never stopped (timings in summary.json aside).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -61,7 +61,17 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 #[test]
 fn a_stopped_and_resumed_coupled_run_writes_the_same_files() {
-    let s = Scenario::parse(SCENARIO, "c.toml").unwrap();
+    stopped_and_resumed_matches(SCENARIO);
+}
+
+#[test]
+fn a_stopped_and_resumed_run_with_partially_saturated_cells_writes_the_same_files() {
+    let psm = format!("{SCENARIO}[coupling]\nmethod = \"partially_saturated_cells\"\n");
+    stopped_and_resumed_matches(&psm);
+}
+
+fn stopped_and_resumed_matches(text: &str) {
+    let s = Scenario::parse(text, "c.toml").unwrap();
     let straight = tempfile::tempdir().unwrap();
     run_coupled(
         &s,

@@ -75,9 +75,10 @@ impl Coupler {
         }
     }
 
-    /// Copies out the coupling state for a restart. Only the momentum exchange can be restarted
-    /// so far: for partially saturated cells this is an empty state that
-    /// [`Coupler::restore`] refuses.
+    /// Copies out the coupling state for a restart. Partially saturated cells carry nothing
+    /// from one coupled step to the next (each `prepare` recomputes the fractions, owners and
+    /// kinematics from the grains, and the lattice snapshot holds the populations): their state
+    /// is the empty [`ExchangeSnapshot`].
     pub fn snapshot(&self) -> ExchangeSnapshot {
         match self {
             Coupler::MomentumExchange(m) => m.snapshot(),
@@ -96,14 +97,20 @@ impl Coupler {
     pub fn restore(&mut self, snap: &ExchangeSnapshot) -> Result<(), CouplingError> {
         match self {
             Coupler::MomentumExchange(m) => m.restore(snap),
-            Coupler::PartiallySaturatedCells(_) => Err(CouplingError::Fluid(
-                quicksand_lbm::LbmError::InvalidParameter {
-                    name: "coupling method",
-                    value: 1.0,
-                    allowed: "restarts of the momentum exchange coupling only (partially \
-                              saturated cells cannot be restarted yet)",
-                },
-            )),
+            Coupler::PartiallySaturatedCells(_) => {
+                if snap.cover.is_empty() && snap.motion.is_empty() && snap.impulse.is_empty() {
+                    Ok(())
+                } else {
+                    Err(CouplingError::Fluid(
+                        quicksand_lbm::LbmError::InvalidParameter {
+                            name: "coupling snapshot",
+                            value: snap.cover.len() as f64,
+                            allowed: "the empty state of partially saturated cells, not a \
+                                      momentum-exchange cover map",
+                        },
+                    ))
+                }
+            }
         }
     }
 

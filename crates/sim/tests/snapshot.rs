@@ -1,11 +1,12 @@
-//! A coupled model (fluid, moving grains, momentum exchange) restored from a snapshot into a
-//! freshly built model continues bit for bit, for one and two threads; a fluid model likewise.
+//! A coupled model (fluid, moving grains, momentum exchange or partially saturated cells)
+//! restored from a snapshot into a freshly built model continues bit for bit, for one and two
+//! threads; a fluid model likewise.
 
 use quicksand_dem::{
     ContactLaw, DVec3, DemConfig, Material, Motion, PairContactLaw, ParticleSpec, System,
 };
 use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
-use quicksand_sim::{CoupledModel, CoupledSettings, CoupledSnapshot, FluidModel};
+use quicksand_sim::{CoupledModel, CoupledSettings, CoupledSnapshot, CouplingMethod, FluidModel};
 use quicksand_units::LatticeUnits;
 
 const N: usize = 20;
@@ -37,8 +38,14 @@ fn lattice() -> LatticeD3Q15 {
     lat
 }
 
-/// Two grains of radius 4 cells: one free and sinking, one prescribed to move obliquely.
+/// Two grains of radius 4 cells: one free and sinking, one prescribed to move obliquely; the
+/// momentum exchange.
 fn model() -> CoupledModel {
+    model_with(CouplingMethod::MomentumExchange)
+}
+
+/// [`model`] with the coupling `method`.
+fn model_with(method: CouplingMethod) -> CoupledModel {
     let u = units();
     let at = |x: f64, y: f64, z: f64| DVec3::new(x + 0.5, y + 0.5, z + 0.5) * DX;
     let mut a = ParticleSpec::at_rest(4.0 * DX, 0, at(5.0, 6.0, 13.0));
@@ -69,7 +76,11 @@ fn model() -> CoupledModel {
         Vec::new(),
     )
     .unwrap();
-    CoupledModel::new(lattice(), u, DVec3::ZERO, sys, CoupledSettings::default()).unwrap()
+    let settings = CoupledSettings {
+        method,
+        ..CoupledSettings::default()
+    };
+    CoupledModel::new(lattice(), u, DVec3::ZERO, sys, settings).unwrap()
 }
 
 /// Exact text: every float in shortest round-trip form, populations as bit patterns.
@@ -81,13 +92,18 @@ fn exact(s: &CoupledSnapshot) -> String {
 }
 
 fn split(total: usize, k: usize) -> CoupledSnapshot {
-    let mut m = model();
+    split_with(CouplingMethod::MomentumExchange, total, k)
+}
+
+/// Runs `total` coupled steps of [`model_with`] `method`, restored into a new model after `k`.
+fn split_with(method: CouplingMethod, total: usize, k: usize) -> CoupledSnapshot {
+    let mut m = model_with(method);
     for _ in 0..k {
         m.step().unwrap();
     }
     let snap = m.snapshot();
     drop(m);
-    let mut m = model();
+    let mut m = model_with(method);
     m.restore(&snap).unwrap();
     assert_eq!(exact(&m.snapshot()), exact(&snap));
     for _ in k..total {
@@ -142,6 +158,46 @@ fn a_snapshot_of_another_model_is_refused_and_changes_nothing() {
     snap.lattice.populations.pop();
     assert!(target.restore(&snap).is_err());
     assert_eq!(exact(&target.snapshot()), before);
+}
+
+#[test]
+fn partially_saturated_cells_restart_is_bitwise_exact_for_one_and_two_threads() {
+    let psm = CouplingMethod::PartiallySaturatedCells;
+    let total = 30;
+    let mut m = model_with(psm);
+    for _ in 0..total {
+        m.step().unwrap();
+    }
+    let reference = m.snapshot();
+    assert!(reference.loads.iter().all(|l| l.force_n.length() > 0.0));
+    for k in [0, 1, 11, 29] {
+        assert_eq!(
+            exact(&split_with(psm, total, k)),
+            exact(&reference),
+            "restart at {k}"
+        );
+    }
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| split_with(psm, 20, 9))
+    };
+    assert_eq!(exact(&run(1)), exact(&run(2)));
+}
+
+#[test]
+fn a_snapshot_of_the_other_coupling_method_is_refused() {
+    let mut mex = model();
+    mex.step().unwrap();
+    let mut psm = model_with(CouplingMethod::PartiallySaturatedCells);
+    psm.step().unwrap();
+    let (a, b) = (mex.snapshot(), psm.snapshot());
+    let before = exact(&psm.snapshot());
+    assert!(psm.restore(&a).is_err());
+    assert_eq!(exact(&psm.snapshot()), before);
+    assert!(mex.restore(&b).is_err());
 }
 
 #[test]

@@ -46,20 +46,27 @@ impl CoupledModel {
                 "coupled snapshot does not fit this model: {what}"
             )))
         };
-        if self.mex.method() != crate::CouplingMethod::MomentumExchange {
-            return Err(refuse(
-                "only momentum-exchange models can be restarted (partially saturated cells \
-                 cannot yet)",
-            ));
+        let c = &snap.coupling;
+        match self.mex.method() {
+            crate::CouplingMethod::MomentumExchange => {
+                if c.cover.is_empty() && c.motion.is_empty() {
+                    return Err(refuse("a snapshot of partially saturated cells"));
+                }
+                if c.motion.len() != n || c.impulse.len() > n {
+                    return Err(refuse("numbers of grains differ"));
+                }
+                if c.cover.len() != self.lattice.dims().cells() {
+                    return Err(refuse("cover map of another lattice"));
+                }
+            }
+            crate::CouplingMethod::PartiallySaturatedCells => {
+                if !(c.cover.is_empty() && c.motion.is_empty() && c.impulse.is_empty()) {
+                    return Err(refuse("a snapshot of the momentum exchange"));
+                }
+            }
         }
-        if snap.coupling.motion.len() != n
-            || snap.coupling.impulse.len() > n
-            || !(snap.loads.is_empty() || snap.loads.len() == n)
-        {
+        if !(snap.loads.is_empty() || snap.loads.len() == n) {
             return Err(refuse("numbers of grains differ"));
-        }
-        if snap.coupling.cover.len() != self.lattice.dims().cells() {
-            return Err(refuse("cover map of another lattice"));
         }
         if snap.sub_steps == 0 || snap.sub_steps > u32::MAX as u64 {
             return Err(refuse("sub-steps per coupled step out of range"));
@@ -77,7 +84,7 @@ impl CoupledModel {
         }
         self.mex
             .restore(&snap.coupling)
-            .expect("cover map length equals the lattice's cells, checked by the lattice restore");
+            .expect("the coupling state was checked to fit the method and the lattice");
         self.sub_steps = snap.sub_steps as usize;
         self.loads.clone_from(&snap.loads);
         self.initial_mass = snap.initial_mass;
