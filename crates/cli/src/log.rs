@@ -129,6 +129,20 @@ pub fn start_bar(total: u64) -> ProgressBar {
     bar
 }
 
+/// Shows a spinner with a message on stderr, for a phase of unknown length named `what`.
+pub fn start_spinner(what: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    let template = format!("{{spinner}} {what}: {{msg}}  ({{elapsed}})");
+    bar.set_style(
+        ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    *BAR.lock().unwrap_or_else(|e| e.into_inner()) = Some(bar.clone());
+    BAR_ACTIVE.store(true, Ordering::Relaxed);
+    bar
+}
+
 /// Removes the progress bar.
 pub fn finish_bar() {
     BAR_ACTIVE.store(false, Ordering::Relaxed);

@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use quicksand_io::check::{check_file, check_text};
 use quicksand_io::cost::{duration_text, ThroughputChoice};
-use quicksand_io::run::{run_fluid_with, RunControl};
+use quicksand_io::run::{run_fluid_with, RunControl, Settling};
 use quicksand_io::run_coupled::run_coupled_with;
 use quicksand_io::run_shaking::run_deposition;
 use quicksand_io::scenario::DEFAULT_SCENARIO;
@@ -112,33 +112,56 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
             duration_text(w)
         );
     }
-    let total = sc.run.steps;
-    let bar = (log::bar_possible(a.verbosity) && !sc.run.deposition_only())
-        .then(|| log::start_bar(total));
-    let start = Instant::now();
+    let bars = log::bar_possible(a.verbosity);
+    // A deposition shows a spinner (its length is not known ahead); the step bar starts with
+    // the first fluid step, and rates count from there (a resumed run starts part-way).
+    let spinner = std::cell::RefCell::new(None::<indicatif::ProgressBar>);
+    let settling = |st: &Settling| {
+        if !bars {
+            return;
+        }
+        let mut sp = spinner.borrow_mut();
+        let b = sp.get_or_insert_with(|| log::start_spinner("deposition"));
+        b.set_message(format!(
+            "{:.4} s settled, kinetic energy ratio {:.1e} (to {:.0e}), unbalanced force {:.1e} \
+             (to {:.0e})",
+            st.settled_s,
+            st.kinetic_energy_ratio[0],
+            st.kinetic_energy_ratio[1],
+            st.unbalanced_force_ratio[0],
+            st.unbalanced_force_ratio[1]
+        ));
+    };
+    let mut bar = None::<indicatif::ProgressBar>;
+    let mut first = None::<(Instant, u64)>;
     let mut last = Instant::now();
     let mut last_bar = Instant::now();
     let cells = sc.domain.cells.iter().product::<usize>() as f64;
     let every = a.progress_every_s.max(0.0);
     let mut progress = |done: u64, total: u64| {
+        let (t0, d0) = *first.get_or_insert_with(|| (Instant::now(), done));
+        if bars && bar.is_none() {
+            log::finish_bar();
+            bar = Some(log::start_bar(total));
+        }
+        let rate = || (done - d0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
         if let Some(b) = &bar {
             b.set_position(done);
             // The rate twice a second: formatting it every step would cost more than tiny steps.
             if last_bar.elapsed().as_secs_f64() >= 0.5 {
                 last_bar = Instant::now();
-                let rate = done as f64 / start.elapsed().as_secs_f64();
+                let rate = rate();
                 b.set_message(format!(
                     "{rate:.0} steps/s, {:.1} MLUPS",
                     rate * cells / 1e6
                 ));
             }
         }
-        if last.elapsed().as_secs_f64() < every || done == total {
+        if last.elapsed().as_secs_f64() < every || done == total || done == d0 {
             return;
         }
         last = Instant::now();
-        let el = start.elapsed().as_secs_f64();
-        let rate = done as f64 / el;
+        let rate = rate();
         tracing::info!(
             target: PROGRESS,
             "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
@@ -151,6 +174,7 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         let control = RunControl {
             resume,
             stop: Some(&STOP),
+            settling: Some(&settling),
         };
         let result = run_deposition(&sc, &origin, out, control);
         log::finish_bar();
@@ -177,6 +201,7 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         let control = RunControl {
             resume,
             stop: Some(&STOP),
+            settling: Some(&settling),
         };
         let result = run_coupled_with(&sc, &origin, &base, out, &mut progress, control);
         log::finish_bar();
@@ -211,6 +236,7 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     let control = RunControl {
         resume,
         stop: Some(&STOP),
+        settling: Some(&settling),
     };
     let result = run_fluid_with(&sc, &origin, out, &mut progress, control);
     log::finish_bar();

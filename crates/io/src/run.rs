@@ -93,8 +93,21 @@ impl WallClock {
     }
 }
 
+/// How far a deposition's settling is, reported after every settling interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settling {
+    /// Simulated settling time so far (s).
+    pub settled_s: f64,
+    /// DEM steps so far.
+    pub dem_steps: u64,
+    /// Kinetic energy ratio now and its threshold (-), see `SettleCriteria`.
+    pub kinetic_energy_ratio: [f64; 2],
+    /// Unbalanced-force ratio now and its threshold (-).
+    pub unbalanced_force_ratio: [f64; 2],
+}
+
 /// How a run starts and when it stops early.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Clone, Copy, Default)]
 pub struct RunControl<'a> {
     /// Continue from the newest checkpoint in the output folder (its scenario must be this
     /// one) instead of starting anew: the time series is cut back to the checkpoint's step and
@@ -103,6 +116,18 @@ pub struct RunControl<'a> {
     /// When this becomes `true` (set by a SIGINT or SIGTERM handler), the run writes a
     /// checkpoint after the current step and returns [`IoError::Interrupted`].
     pub stop: Option<&'a AtomicBool>,
+    /// Told the state of a deposition after each settling interval (a progress display).
+    pub settling: Option<&'a dyn Fn(&Settling)>,
+}
+
+impl std::fmt::Debug for RunControl<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunControl")
+            .field("resume", &self.resume)
+            .field("stop", &self.stop)
+            .field("settling", &self.settling.map(|_| "Fn(&Settling)"))
+            .finish()
+    }
 }
 
 /// Runs `scenario` and writes results into `out` (which must exist and be writable).

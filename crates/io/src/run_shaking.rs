@@ -15,7 +15,7 @@
 //!   drainage time over loading period, and the rest of [`ShakingDerived`]).
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 use quicksand_dem::SystemSnapshot;
 
@@ -29,7 +29,7 @@ use serde::Serialize;
 
 use crate::atomic::write_atomic;
 use crate::checkpoint::{read_latest, CheckpointError, State, CHECKPOINT_FILE, PREVIOUS_FILE};
-use crate::run::{write_state, RunControl};
+use crate::run::{write_state, RunControl, Settling};
 use crate::scenario::Scenario;
 use crate::shaking_scenario::deposit_from_records;
 use crate::IoError;
@@ -64,7 +64,7 @@ pub fn prepare_deposit(
     out: &Path,
     files: &mut Vec<String>,
     resume: Option<(&SystemSnapshot, &Path)>,
-    stop: Option<&AtomicBool>,
+    control: &RunControl<'_>,
     deposit_text: &str,
 ) -> Result<DepositionReport, IoError> {
     let spec = scenario.deposit_spec(origin)?;
@@ -104,7 +104,16 @@ pub fn prepare_deposit(
             break r;
         }
         let sys = deposition.system();
-        let stopped = stop.is_some_and(|s| s.load(Ordering::Relaxed));
+        let (ke, ub) = deposition.ratios();
+        if let Some(tell) = control.settling {
+            tell(&Settling {
+                settled_s: sys.time_s(),
+                dem_steps: sys.steps(),
+                kinetic_energy_ratio: [ke, spec.criteria.kinetic_energy_ratio],
+                unbalanced_force_ratio: [ub, spec.criteria.unbalanced_force_ratio],
+            });
+        }
+        let stopped = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
         if stopped || wall.due() {
             write_state(out, deposit_text, 0, || {
                 State::Grains(Box::new(sys.snapshot()))
@@ -120,7 +129,6 @@ pub fn prepare_deposit(
         }
         if last_log.elapsed().as_secs_f64() >= DEPOSITION_LOG_EVERY_S {
             last_log = std::time::Instant::now();
-            let (ke, ub) = deposition.ratios();
             tracing::info!(
                 "deposition: {:.4e} s settled ({} DEM steps), kinetic energy ratio {ke:.2e} \
                  (target {:.1e}), unbalanced force ratio {ub:.2e} (target {:.1e})",
@@ -228,16 +236,7 @@ pub fn deposition_phase(
         None => None,
     };
     let from = from.as_ref().map(|(s, p)| (s, p.as_path()));
-    prepare_deposit(
-        scenario,
-        origin,
-        out,
-        files,
-        from,
-        control.stop,
-        &deposit_text,
-    )
-    .map(Some)
+    prepare_deposit(scenario, origin, out, files, from, control, &deposit_text).map(Some)
 }
 
 /// What a deposition-only run (`run.stop_after = "deposition"`) writes as `summary.json`.

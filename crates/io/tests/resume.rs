@@ -68,6 +68,7 @@ fn interrupted(stop_at: u64) -> tempfile::TempDir {
     let control = RunControl {
         resume: false,
         stop: Some(&stop),
+        settling: None,
     };
     let e = run_fluid_with(
         &scenario(),
@@ -92,6 +93,7 @@ fn resume(dir: &Path) {
     let control = RunControl {
         resume: true,
         stop: None,
+        settling: None,
     };
     run_fluid_with(&scenario(), "resume.toml", dir, &mut |_, _| {}, control).unwrap();
 }
@@ -147,6 +149,7 @@ fn resuming_with_another_scenario_is_refused_and_changes_nothing() {
     let control = RunControl {
         resume: true,
         stop: None,
+        settling: None,
     };
     let e = run_fluid_with(&other, "o.toml", dir.path(), &mut |_, _| {}, control).unwrap_err();
     assert!(

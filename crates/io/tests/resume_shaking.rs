@@ -154,6 +154,7 @@ fn a_run_stopped_after_writing_its_deposit_but_before_removing_the_deposition_ch
     let control = RunControl {
         resume: false,
         stop: Some(&stop),
+        settling: None,
     };
     let e = quicksand_io::run_coupled::run_coupled_with(
         &s,
@@ -171,6 +172,7 @@ fn a_run_stopped_after_writing_its_deposit_but_before_removing_the_deposition_ch
     let control = RunControl {
         resume: true,
         stop: None,
+        settling: None,
     };
     quicksand_io::run_coupled::run_coupled_with(
         &s,
@@ -200,6 +202,7 @@ fn a_deposition_only_run_resumed_prepares_the_deposit_of_the_shaking_run() {
         let control = RunControl {
             resume,
             stop: Some(&stop),
+            settling: None,
         };
         let e = run_deposition(&only, "s.toml", dir.path(), control).unwrap_err();
         assert!(e.to_string().contains("during deposition"), "{e}");
@@ -207,6 +210,7 @@ fn a_deposition_only_run_resumed_prepares_the_deposit_of_the_shaking_run() {
     let control = RunControl {
         resume: true,
         stop: None,
+        settling: None,
     };
     let run = run_deposition(&only, "s.toml", dir.path(), control).unwrap();
     let got = contents(dir.path());

@@ -50,6 +50,7 @@ pub fn stopped_and_resumed_with(
         let control = RunControl {
             resume: k > 0,
             stop: Some(&stop),
+            settling: None,
         };
         let e = run_coupled_with(s, origin, dir.path(), dir.path(), &mut progress, control)
             .unwrap_err();
@@ -59,6 +60,7 @@ pub fn stopped_and_resumed_with(
     let control = RunControl {
         resume: true,
         stop: None,
+        settling: None,
     };
     run_coupled_with(s, origin, dir.path(), dir.path(), &mut |_, _| {}, control).unwrap();
     (dir, said)
