@@ -900,6 +900,29 @@ pub fn scenario_schema() -> Vec<Field> {
                                 ],
                             },
                             Variant {
+                                name: "ricker",
+                                doc: "a Ricker wavelet, a broadband pulse (spectrum peaking at \
+                                      peak_frequency_hz, about 0.3 to 2.5 times it) for the \
+                                      elastic site response",
+                                fields: vec![
+                                    field(
+                                        "amplitude_g",
+                                        Kind::Number(Range::Finite),
+                                        "g",
+                                        Presence::Required,
+                                        "peak acceleration",
+                                    ),
+                                    field(
+                                        "peak_frequency_hz",
+                                        Kind::Number(Range::Positive),
+                                        "Hz",
+                                        Presence::Required,
+                                        "frequency of the spectrum's peak; the pulse lasts 3 / \
+                                         peak_frequency_hz",
+                                    ),
+                                ],
+                            },
+                            Variant {
                                 name: "record",
                                 doc: "a recorded acceleration history",
                                 fields: vec![

@@ -13,7 +13,9 @@ use std::path::Path;
 use quicksand_soil::deposit::{
     normal_stiffness_for_overlap, Base, Deposit, DepositGrain, DepositSpec, HertzMaterial, Settling,
 };
-use quicksand_soil::excitation::{read_acceleration_csv, read_at2, Excitation, SineComponent};
+use quicksand_soil::excitation::{
+    read_acceleration_csv, read_at2, AccelerationRecord, Excitation, SineComponent,
+};
 use quicksand_soil::gradation::Gradation;
 use quicksand_soil::scaling::Centrifuge;
 use serde::{Deserialize, Serialize};
@@ -132,6 +134,14 @@ pub enum ExcitationSpec {
         #[serde(default)]
         ramp_down_s: f64,
     },
+    /// A Ricker wavelet (a broadband pulse for the elastic site response), see
+    /// `AccelerationRecord::ricker`.
+    Ricker {
+        /// Peak acceleration (g), finite.
+        amplitude_g: f64,
+        /// Peak frequency (Hz), > 0.
+        peak_frequency_hz: f64,
+    },
     /// A recorded acceleration history: a PEER NGA `.AT2` file or a two-column CSV
     /// (`time_s,acceleration_m_s2` or `time_s,acceleration_g`).
     Record {
@@ -213,6 +223,16 @@ impl Scenario {
                 e.validate().map_err(|e| self.soil_err(origin, key, e))?;
                 e
             }
+            ExcitationSpec::Ricker {
+                amplitude_g,
+                peak_frequency_hz,
+            } => Excitation::Record(
+                AccelerationRecord::ricker(
+                    amplitude_g * quicksand_soil::STANDARD_GRAVITY_M_S2,
+                    *peak_frequency_hz,
+                )
+                .map_err(|e| self.soil_err(origin, key, e))?,
+            ),
             ExcitationSpec::Record {
                 file,
                 format,

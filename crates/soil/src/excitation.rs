@@ -414,6 +414,37 @@ impl AccelerationRecord {
         Ok(r)
     }
 
+    /// A Ricker wavelet (Ricker 1943; the negated second derivative of a Gaussian), the usual
+    /// broadband pulse for site-response checks: a(t) = A (1 - 2 pi^2 f^2 s^2) exp(-pi^2 f^2
+    /// s^2), s = t - 1.5 / f, over 3 / f sampled 100 times per 1 / f. Its spectrum peaks at f and
+    /// spans about 0.3 f to 2.5 f (above 5 % of the peak); its velocity and displacement return
+    /// to zero (the truncated tails are exp(-2.25 pi^2) = 2e-10 of the peak).
+    pub fn ricker(peak_m_s2: f64, frequency_hz: f64) -> Result<Self, SoilError> {
+        if !(frequency_hz > 0.0 && frequency_hz.is_finite()) {
+            return Err(SoilError::InvalidParameter {
+                name: "peak_frequency_hz",
+                value: frequency_hz,
+                reason: "must be finite and > 0",
+            });
+        }
+        if !peak_m_s2.is_finite() {
+            return Err(SoilError::InvalidParameter {
+                name: "amplitude",
+                value: peak_m_s2,
+                reason: "must be finite",
+            });
+        }
+        let dt = 0.01 / frequency_hz;
+        let t0 = 1.5 / frequency_hz;
+        let a = (0..=300)
+            .map(|k| {
+                let x = (std::f64::consts::PI * frequency_hz * (k as f64 * dt - t0)).powi(2);
+                peak_m_s2 * (1.0 - 2.0 * x) * (-x).exp()
+            })
+            .collect();
+        Self::uniform(dt, a)
+    }
+
     /// Checks: at least two samples, equal lengths, first time 0, strictly increasing finite
     /// times, finite accelerations.
     pub fn validate(&self) -> Result<(), SoilError> {
@@ -797,6 +828,34 @@ mod tests {
             u += h / 6.0 * (v[k] + 4.0 * vm + v[k + 1]);
         }
         (v[n], u)
+    }
+
+    #[test]
+    fn ricker_pulse_peaks_at_its_frequency_and_ends_at_rest() {
+        let (a, f) = (2.0, 40.0);
+        let r = AccelerationRecord::ricker(a, f).unwrap();
+        let mid = r.acceleration_m_s2.len() / 2;
+        assert!((r.acceleration_m_s2[mid] - a).abs() < 1e-12);
+        let (v, d) = r.integrate();
+        let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let dmax = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        // Trapezoid integration of 300 samples: rest within 1e-6 of the peaks.
+        assert!(
+            v.last().unwrap().abs() < 1e-6 * vmax,
+            "{}",
+            v.last().unwrap()
+        );
+        assert!(
+            d.last().unwrap().abs() < 1e-6 * dmax,
+            "{}",
+            d.last().unwrap()
+        );
+        // |A(f')| of a Ricker pulse peaks at f' = f (its spectrum is f'^2 exp(-f'^2 / f^2)).
+        let t = &r.times_s;
+        let x = &r.acceleration_m_s2;
+        let amp = |g: f64| crate::layers::fourier_amplitude(t, x, g);
+        assert!(amp(f) > amp(0.9 * f) && amp(f) > amp(1.1 * f));
+        assert!(AccelerationRecord::ricker(1.0, 0.0).is_err());
     }
 
     #[test]

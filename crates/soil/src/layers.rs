@@ -768,7 +768,9 @@ pub struct SpectralOptions {
     /// Highest frequency considered (Hz), > min; capped at the Nyquist frequency.
     pub max_frequency_hz: f64,
     /// Frequencies where the base amplitude is below this fraction of its maximum in the band
-    /// are left out (the ratio of two small numbers is noise). Default 0.05.
+    /// are left out (the ratio of two small numbers is noise). Default 0.2: with 0.05 a Ricker
+    /// pulse on the default column gave a spurious peak of 18 at the band's edge, 540 Hz, where
+    /// the base held 5 % of its maximum, far above the resonance (4.4 at 282 Hz).
     pub base_threshold: f64,
     /// Half-width (bins) of the moving average applied to both amplitude spectra before the
     /// ratio; 0 (default) for none. A light stand-in for Konno-Ohmachi smoothing.
@@ -781,7 +783,7 @@ impl SpectralOptions {
         Self {
             min_frequency_hz,
             max_frequency_hz,
-            base_threshold: 0.05,
+            base_threshold: 0.2,
             smoothing_bins: 0,
         }
     }

@@ -18,6 +18,7 @@ pub mod gradation;
 pub mod layers;
 pub mod scaling;
 pub mod shaking;
+pub mod shear_probe;
 
 pub use error::SoilError;
 
