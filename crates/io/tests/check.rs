@@ -337,6 +337,10 @@ z_max_m = 1e-4
             ),
             soil.replace(
                 sine,
+                "{ kind = \"ricker\", amplitude_g = 0.002, peak_frequency_hz = 5.0 }",
+            ),
+            soil.replace(
+                sine,
                 &format!(
                     "{{ kind = \"record\", file = {:?}, format = \"at2\", scale = 1.0, baseline_correction = true }}",
                     at2.display().to_string()

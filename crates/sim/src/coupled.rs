@@ -154,9 +154,24 @@ impl CoupledModel {
     /// Advances one coupled step (two fluid steps and the DEM sub-steps that cover them).
     pub fn step(&mut self) -> Result<(), CoupledError> {
         let t0 = std::time::Instant::now();
+        let mut withheld = [0.0; 3];
         if self.lattice.steps() > 0 {
             self.mex
                 .prepare(&mut self.lattice, self.grains.particles())?;
+            withheld = self.mex.withheld_momentum_lu();
+        }
+        // The momentum covering and refilling took from the fluid and gave no grain goes back to
+        // the fluid over this interval as a uniform body force (Guo forcing adds exactly F per
+        // fluid cell and step): the total momentum is kept, and no link near a grain feels it
+        // as a jolt (handing it to the nodes next to the grain did make the force spiky,
+        // docs/coupling.md).
+        let returning = withheld != [0.0; 3];
+        if returning {
+            let per_cell =
+                FLUID_STEPS_PER_COUPLING as f64 * self.lattice.fluid_cells().max(1) as f64;
+            let f = self.lattice.body_force();
+            self.lattice
+                .set_body_force([0, 1, 2].map(|a| f[a] + withheld[a] / per_cell));
         }
         let t1 = std::time::Instant::now();
         for _ in 0..FLUID_STEPS_PER_COUPLING {
@@ -165,6 +180,9 @@ impl CoupledModel {
                 guard::check(&self.lattice, self.settings.mach_limit)
                     .map_err(|e| CoupledError::Fluid(SimError::Fluid(e)))?;
             }
+        }
+        if returning {
+            self.apply_fluid_body_force();
         }
         let t2 = std::time::Instant::now();
         self.loads = self.mex.loads(&self.lattice);

@@ -126,6 +126,15 @@ impl Coupler {
         }
     }
 
+    /// Momentum (lattice units) the last `prepare` took from the fluid without giving it to a
+    /// grain ([`MomentumExchange::withheld_momentum_lu`]; none for partially saturated cells).
+    pub fn withheld_momentum_lu(&self) -> [f64; 3] {
+        match self {
+            Coupler::MomentumExchange(m) => m.withheld_momentum_lu(),
+            Coupler::PartiallySaturatedCells(_) => [0.0; 3],
+        }
+    }
+
     /// Mean hydrodynamic force and torque per fluid step over the interval, by grain id (SI).
     pub fn loads(&self, lattice: &LatticeD3Q15) -> Vec<HydroLoad> {
         match self {

@@ -16,14 +16,17 @@
 //! `Lattice::cover_cells`) the model changes it by dP = I_ext + C + W + H:
 //!
 //! - I_ext: the impulse of the external forces above;
-//! - C (momentum exchange with `cover_impulse = false`, the default): the momentum of the nodes
-//!   a grain covers, which leaves the fluid, minus the momentum rho u_b of the nodes it
-//!   uncovers, which the refill puts in; neither is given to the grain (Wen et al. 2014's
-//!   choice). With `cover_impulse = true` the grain receives exactly this (Aidun, Lu and Ding
-//!   1998, J. Fluid Mech. 373:287) and C = 0. The fluid at a node about to be covered lags the
-//!   surface by the shear across one spacing, about (3/2) |v - u_f| / a for a Stokes sphere, so
-//!   per grain and step C ~ (3 pi / 2) rho a |v| |v - u_f| against a drag 6 pi mu a K
-//!   |v - u_f|: C / exchange ~ |v| dx / (4 nu K), a cell Reynolds number;
+//! - C (momentum exchange): the momentum of the nodes a grain covers, which leaves the fluid,
+//!   minus the momentum rho u_b of the nodes it uncovers, which the refill puts in. With
+//!   `cover_impulse = true` the grain receives exactly this (Aidun, Lu and Ding 1998, J. Fluid
+//!   Mech. 373:287); by default (Wen et al. 2014's choice, no such force on the grain)
+//!   `CoupledModel::step` gives it back to the fluid as a uniform body force over the same
+//!   interval. Either way C = 0: the test counts no C and so checks that return. Without it the
+//!   leak would be (and was, docs/coupling.md) 0.6-2 % of the exchange: the fluid at a node
+//!   about to be covered lags the surface by the shear across one spacing, about (3/2) |v -
+//!   u_f| / a for a Stokes sphere, so per grain and step C ~ (3 pi / 2) rho a |v| |v - u_f|
+//!   against a drag 6 pi mu a K |v - u_f|: C / exchange ~ |v| dx / (4 nu K), a cell Reynolds
+//!   number, the estimate the leak is still held below;
 //! - W (momentum exchange): Wen, Zhang, Tu, Wang and Fang (2014, J. Comput. Phys. 266:161) add
 //!   -u_b (f*_o - f_-o) = -6 w_o rho_0 (e_o . u_b) u_b to the classical link momentum (e_o from
 //!   the fluid node into the grain, rho_0 = 1) for Galilean invariance, and the fluid gets no
@@ -316,11 +319,6 @@ fn run(steps: usize, method: CouplingMethod, cover_impulse: bool) -> Budget {
         }
         if let Coupler::MomentumExchange(mex) = m.coupling() {
             let snap = mex.snapshot();
-            if !cover_impulse {
-                for imp in &snap.impulse {
-                    b.cover -= DVec3::from_array(imp.force_lu) * p_lu;
-                }
-            }
             b.wen += 2.0 * wen_term_lu(&m, &snap.motion) * p_lu;
             for (id, mo) in snap.motion.iter().enumerate() {
                 let n_s = lat.owners().iter().filter(|&&o| o == id as u32).count() as f64;

@@ -152,6 +152,20 @@ impl MomentumExchange {
             .collect()
     }
 
+    /// The momentum (lattice units) that covering and refilling nodes took from the fluid at
+    /// the last [`MomentumExchange::prepare`] and that no grain receives (all of it without
+    /// [`MomentumExchange::cover_impulse`], none with it): the caller returns it to the fluid
+    /// (`quicksand_sim::CoupledModel` as a uniform body force over the interval), so that the
+    /// total momentum of fluid and grains is kept.
+    pub fn withheld_momentum_lu(&self) -> [f64; 3] {
+        if self.cover_impulse {
+            return [0.0; 3];
+        }
+        self.impulse
+            .iter()
+            .fold([0.0; 3], |acc, l| [0, 1, 2].map(|a| acc[a] + l.force_lu[a]))
+    }
+
     /// Nodes covered by grains: `cover()[c]` is a grain id or [`NO_BODY`].
     pub fn cover(&self) -> &[u32] {
         &self.cover
