@@ -170,20 +170,15 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
             duration_text((total - done) as f64 / rate)
         );
     };
+    let control = RunControl {
+        resume,
+        stop: Some(&STOP),
+        settling: Some(&settling),
+    };
     if sc.run.deposition_only() && sc.deposit.is_some() {
-        let control = RunControl {
-            resume,
-            stop: Some(&STOP),
-            settling: Some(&settling),
-        };
-        let result = run_deposition(&sc, &origin, out, control);
-        log::finish_bar();
-        let report = match result {
-            Err(e @ IoError::Interrupted { .. }) => {
-                tracing::warn!("{e}");
-                return Ok(ExitCode::from(EXIT_INTERRUPTED));
-            }
-            r => r?,
+        let report = match finished(run_deposition(&sc, &origin, out, control))? {
+            Ok(r) => r,
+            Err(code) => return Ok(code),
         };
         tracing::info!(
             "done: deposit of {} grains in deposit.csv (reuse it as grains.file); results in {}",
@@ -198,19 +193,16 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
             .as_ref()
             .and_then(|p| p.parent().map(|d| d.to_path_buf()))
             .unwrap_or_default();
-        let control = RunControl {
-            resume,
-            stop: Some(&STOP),
-            settling: Some(&settling),
-        };
-        let result = run_coupled_with(&sc, &origin, &base, out, &mut progress, control);
-        log::finish_bar();
-        let report = match result {
-            Err(e @ IoError::Interrupted { .. }) => {
-                tracing::warn!("{e}");
-                return Ok(ExitCode::from(EXIT_INTERRUPTED));
-            }
-            r => r?,
+        let report = match finished(run_coupled_with(
+            &sc,
+            &origin,
+            &base,
+            out,
+            &mut progress,
+            control,
+        ))? {
+            Ok(r) => r,
+            Err(code) => return Ok(code),
         };
         let s = &report.final_state;
         tracing::info!(
@@ -233,19 +225,9 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         tracing::info!("results in {}", out.display());
         return Ok(ExitCode::SUCCESS);
     }
-    let control = RunControl {
-        resume,
-        stop: Some(&STOP),
-        settling: Some(&settling),
-    };
-    let result = run_fluid_with(&sc, &origin, out, &mut progress, control);
-    log::finish_bar();
-    let report = match result {
-        Err(e @ IoError::Interrupted { .. }) => {
-            tracing::warn!("{e}");
-            return Ok(ExitCode::from(EXIT_INTERRUPTED));
-        }
-        r => r?,
+    let report = match finished(run_fluid_with(&sc, &origin, out, &mut progress, control))? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
     };
     let s = &report.final_state;
     tracing::info!(
@@ -268,4 +250,17 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     }
     tracing::info!("results in {}", out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// The report of a finished run, or the exit status of one a signal interrupted (its message
+/// logged); other errors pass.
+fn finished<T>(result: Result<T, IoError>) -> Result<std::result::Result<T, ExitCode>> {
+    log::finish_bar();
+    match result {
+        Err(e @ IoError::Interrupted { .. }) => {
+            tracing::warn!("{e}");
+            Ok(Err(ExitCode::from(EXIT_INTERRUPTED)))
+        }
+        r => Ok(Ok(r?)),
+    }
 }

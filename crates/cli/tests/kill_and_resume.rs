@@ -18,40 +18,20 @@ fn quicksand() -> Command {
     c
 }
 
-/// 40 grains in a 4 mm column (as `crates/io/tests/resume_shaking.rs`), 3 cycles of a 50 Hz
-/// prototype sine at 50 g, 1,500 fluid steps: about 2 s on two cores.
-const SCENARIO: &str = r#"
-[run]
-steps = 1500
-csv_every_steps = 30
-vtk_every_steps = 250
-checkpoint_every_steps = 200
-checkpoint_every_minutes = 0.0003
-[domain]
-cells = [24, 24, 36]
-z_min = { kind = "no_slip" }
-z_max = { kind = "pressure", excess_pressure_pa = 0.0 }
-[fluid]
-density_kg_m3 = 1000.0
-kinematic_viscosity_m2_s = 1.44e-3
-dx_m = 1.6666666666666667e-4
-sound_speed_m_s = 30.0
-max_velocity_m_s = 0.5
-[grains]
-density_kg_m3 = 2650.0
-youngs_modulus_pa = 5.0e7
-gravity_m_s2 = [0.0, 0.0, -490.3325]
-[deposit]
-grains = 40
-gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }
-[shaking]
-excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 50.0, cycles = 3, ramp_up_cycles = 0, ramp_down_cycles = 0 }
-rest_s = 1.3e-4
-layer_thickness_m = 1.0e-3
-record_every_steps = 10
-[centrifuge]
-g_level = 50.0
-"#;
+/// The small column of `crates/io/tests/resume_shaking.rs` (40 grains, 4 mm, 50 g) for 1,500
+/// fluid steps: about 2 s on two cores.
+const SCENARIO: &str = concat!(
+    "[run]\nsteps = 1500\ncsv_every_steps = 30\nvtk_every_steps = 250\n",
+    "checkpoint_every_steps = 200\ncheckpoint_every_minutes = 0.0003\n",
+    include_str!("../../io/tests/fixtures/small_shaking_column.toml")
+);
+
+/// The shaking of [`SCENARIO`]: three cycles instead of the fixture's one.
+fn scenario() -> String {
+    let s = SCENARIO.replace("cycles = 1,", "cycles = 3,");
+    assert!(s.contains("cycles = 3,"));
+    s
+}
 
 /// Kills: one 40 ms after the start (inside the deposition, which takes about 50 ms, after its
 /// first wall-clock checkpoint at 18 ms), then
@@ -161,11 +141,11 @@ fn results(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 #[test]
 fn a_run_killed_at_random_moments_leaves_complete_files_and_resumes_to_the_same_results() {
     let work = tempfile::tempdir().unwrap();
-    let scenario = work.path().join("s.toml");
-    std::fs::write(&scenario, SCENARIO).unwrap();
+    let file = work.path().join("s.toml");
+    std::fs::write(&file, scenario()).unwrap();
     let straight = work.path().join("straight");
     let t0 = Instant::now();
-    assert!(run(&scenario, &straight).wait().unwrap().success());
+    assert!(run(&file, &straight).wait().unwrap().success());
     let duration = t0.elapsed();
     let expected = results(&straight);
     assert!(expected.contains_key("layers.csv") && expected.contains_key("fluid_001500.vti"));
@@ -176,7 +156,7 @@ fn a_run_killed_at_random_moments_leaves_complete_files_and_resumes_to_the_same_
     let mut resumed = 0;
     for (k, at) in moments.iter().enumerate() {
         let out = work.path().join(format!("killed_{k}"));
-        let mut child = run(&scenario, &out);
+        let mut child = run(&file, &out);
         std::thread::sleep(*at);
         let _ = child.kill();
         let finished = child.wait().unwrap().success();

@@ -19,37 +19,10 @@ use common::Stop;
 
 /// 40 grains in a 4 mm x 4 mm column at 6 cells per diameter in a 50-g model: rest 42 fluid
 /// steps, one cycle of a 50 Hz prototype (2,500 Hz model) sine, 126 steps, then dissipation.
-const SCENARIO: &str = r#"
-[run]
-steps = 260
-csv_every_steps = 30
-vtk_every_steps = 100
-checkpoint_every_steps = 50
-[domain]
-cells = [24, 24, 36]
-z_min = { kind = "no_slip" }
-z_max = { kind = "pressure", excess_pressure_pa = 0.0 }
-[fluid]
-density_kg_m3 = 1000.0
-kinematic_viscosity_m2_s = 1.44e-3
-dx_m = 1.6666666666666667e-4
-sound_speed_m_s = 30.0
-max_velocity_m_s = 0.5
-[grains]
-density_kg_m3 = 2650.0
-youngs_modulus_pa = 5.0e7
-gravity_m_s2 = [0.0, 0.0, -490.3325]
-[deposit]
-grains = 40
-gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3 }
-[shaking]
-excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 50.0, cycles = 1, ramp_up_cycles = 0, ramp_down_cycles = 0 }
-rest_s = 1.3e-4
-layer_thickness_m = 1.0e-3
-record_every_steps = 10
-[centrifuge]
-g_level = 50.0
-"#;
+const SCENARIO: &str = concat!(
+    "[run]\nsteps = 260\ncsv_every_steps = 30\nvtk_every_steps = 100\ncheckpoint_every_steps = 50\n",
+    include_str!("fixtures/small_shaking_column.toml")
+);
 
 fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
