@@ -1,8 +1,10 @@
-//! The scenario reader and `quicksand check` return errors, never panic, on arbitrary or mutated input.
+//! The scenario reader, `quicksand check` and the grain CSV reader (`grains.file`) return
+//! errors, never panic, on arbitrary or mutated input.
 
 use proptest::prelude::*;
 use quicksand_io::check::check_text;
 use quicksand_io::cost::ThroughputChoice;
+use quicksand_io::grain_file::parse_grains;
 use quicksand_io::scenario::{Scenario, FLUID_EXAMPLE};
 
 fn check(text: &str) {
@@ -29,6 +31,23 @@ proptest! {
             let mutated = format!("{}{}{}", &base[..pos], insert, &base[end..]);
             check(&mutated);
         }
+    }
+
+    #[test]
+    fn arbitrary_grain_csv_never_panics(text in "\\PC{0,300}") {
+        let _ = parse_grains(&text, "fuzz.csv");
+    }
+
+    #[test]
+    fn mutated_grain_csv_never_panics(pos in 0usize..200, len in 0usize..8, insert in "[0-9a-z,.eE+\\-\n ]{0,8}") {
+        let base = "x,y,z,radius,density,fixed,vx,vy,vz,wx,wy,wz\n\
+                    1e-4,2e-4,3e-4,5e-5,2650,0,0,0,0,0,0,0\n\
+                    4e-4,2e-4,3e-4,6e-5,2650,1,1e-3,0,0,0,0,1\n";
+        let pos = pos.min(base.len());
+        let end = (pos + len).min(base.len());
+        assert!(parse_grains(base, "fuzz.csv").is_ok());
+        let mutated = format!("{}{}{}", &base[..pos], insert, &base[end..]);
+        let _ = parse_grains(&mutated, "fuzz.csv");
     }
 
     #[test]
