@@ -21,7 +21,7 @@ use quicksand_dem::SystemSnapshot;
 
 use quicksand_sim::CoupledModel;
 use quicksand_soil::column::{column_numbers, ColumnInputs, ColumnNumbers};
-use quicksand_soil::deposit::{DepositStats, Deposition, SettleReport};
+use quicksand_soil::deposit::{DepositStats, Deposition, Interval, SettleReport};
 use quicksand_soil::deposit_csv::write_deposit_csv;
 use quicksand_soil::layers::{Layers, SpectralOptions};
 use quicksand_soil::shaking::{Phase, Schedule, ShakingJob};
@@ -100,11 +100,14 @@ pub fn prepare_deposit(
     let mut wall = crate::run::WallClock::new(scenario.run.checkpoint_every_minutes);
     let mut last_log = std::time::Instant::now();
     let settle = loop {
-        if let Some(r) = deposition.advance().map_err(soil_err)? {
-            break r;
-        }
+        let (ke, ub) = match deposition.advance().map_err(soil_err)? {
+            Interval::Settled(r) => break r,
+            Interval::Settling {
+                kinetic_energy_ratio,
+                unbalanced_force_ratio,
+            } => (kinetic_energy_ratio, unbalanced_force_ratio),
+        };
         let sys = deposition.system();
-        let (ke, ub) = deposition.ratios();
         if let Some(tell) = control.settling {
             tell(&Settling {
                 settled_s: sys.time_s(),

@@ -804,22 +804,35 @@ pub fn settle(
     }
     let (t0, s0) = (sys.time_s(), sys.steps());
     loop {
-        if let Some(r) = settle_interval(sys, criteria, d50_m, t0, s0)? {
+        if let Interval::Settled(r) = settle_interval(sys, criteria, d50_m, t0, s0)? {
             return Ok(r);
         }
     }
 }
 
+/// Where settling stands after one check interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Interval {
+    /// The criteria hold.
+    Settled(SettleReport),
+    /// Not yet: the two ratios of [`SettleCriteria`] now.
+    Settling {
+        /// Kinetic energy ratio (-).
+        kinetic_energy_ratio: f64,
+        /// Unbalanced-force ratio (-).
+        unbalanced_force_ratio: f64,
+    },
+}
+
 /// One check interval of [`settle`] counted from simulated time `t0_s` and step `s0`: runs the
-/// interval, then returns the report if the criteria hold, an error if the time is up, and
-/// `None` to go on.
+/// interval, then says whether the criteria hold; an error if the time is up.
 fn settle_interval(
     sys: &mut System,
     criteria: &SettleCriteria,
     d50_m: f64,
     t0_s: f64,
     s0: u64,
-) -> Result<Option<SettleReport>, SoilError> {
+) -> Result<Interval, SoilError> {
     let dt = sys.config().time_step_s;
     let every = ((criteria.check_interval_s / dt).round() as usize).max(1);
     sys.run(every);
@@ -827,7 +840,7 @@ fn settle_interval(
     let (ke, ub) = settle_ratios(sys, d50_m);
     let elapsed = sys.time_s() - t0_s;
     if ke <= criteria.kinetic_energy_ratio && ub <= criteria.unbalanced_force_ratio {
-        return Ok(Some(SettleReport {
+        return Ok(Interval::Settled(SettleReport {
             time_s: elapsed,
             steps: sys.steps() - s0,
             kinetic_energy_ratio: ke,
@@ -843,7 +856,10 @@ fn settle_interval(
             unbalanced_threshold: criteria.unbalanced_force_ratio,
         });
     }
-    Ok(None)
+    Ok(Interval::Settling {
+        kinetic_energy_ratio: ke,
+        unbalanced_force_ratio: ub,
+    })
 }
 
 /// (kinetic energy ratio, unbalanced-force ratio) of a system, see [`SettleCriteria`]. The
@@ -901,7 +917,7 @@ pub struct Prepared {
 pub fn prepare(spec: &DepositSpec) -> Result<Prepared, SoilError> {
     let mut d = Deposition::begin(spec)?;
     loop {
-        if let Some(r) = d.advance()? {
+        if let Interval::Settled(r) = d.advance()? {
             return d.finish(r);
         }
     }
@@ -1022,11 +1038,6 @@ impl Deposition {
         &self.system
     }
 
-    /// (kinetic energy ratio, unbalanced-force ratio) now, see [`SettleCriteria`].
-    pub fn ratios(&self) -> (f64, f64) {
-        settle_ratios(&self.system, self.d50_m)
-    }
-
     /// Continues from a snapshot of this deposition's system (taken between intervals).
     pub fn restore(&mut self, snap: &quicksand_dem::SystemSnapshot) -> Result<(), SoilError> {
         self.system.restore(snap)?;
@@ -1034,9 +1045,9 @@ impl Deposition {
     }
 
     /// Runs one check interval of the settling ([`SettleCriteria::check_interval_s`]); returns
-    /// the report once the criteria hold, and an error when [`SettleCriteria::max_time_s`]
-    /// passes without.
-    pub fn advance(&mut self) -> Result<Option<SettleReport>, SoilError> {
+    /// the report once the criteria hold, the ratios while they do not, and an error when
+    /// [`SettleCriteria::max_time_s`] passes without.
+    pub fn advance(&mut self) -> Result<Interval, SoilError> {
         settle_interval(&mut self.system, &self.criteria, self.d50_m, 0.0, 0)
     }
 

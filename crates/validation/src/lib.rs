@@ -5,6 +5,7 @@ pub mod coupled;
 pub mod dem;
 pub mod fluid;
 pub mod report;
+pub mod soil;
 
 pub use report::{Case, CaseResult, TABLE_HEADER};
 

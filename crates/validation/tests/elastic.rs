@@ -80,20 +80,13 @@ fn a_weak_pulse_resonates_at_the_quarter_wave_frequency_of_the_measured_shear_mo
 
     // The pulse, peaking at the predicted frequency (prototype = model / N), then free vibration.
     let steps = ((0.005 + RECORD_S) / DT_S).ceil() as u64;
-    let text = DEFAULT_SCENARIO
-        .replace("steps = 50000", &format!("steps = {steps}"))
-        .replace(
-            "csv_every_steps = 1000",
-            &format!("csv_every_steps = {steps}"),
-        )
-        .replace("vtk_every_steps = 10000", "vtk_every_steps = 0")
-        .replace(
-            r#"excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5 }"#,
-            &format!(
-                r#"excitation = {{ kind = "ricker", amplitude_g = {AMPLITUDE_G}, peak_frequency_hz = {} }}"#,
-                f_quarter / G_LEVEL
-            ),
-        );
+    let text = quicksand_validation::soil::default_column(
+        steps,
+        &format!(
+            r#"{{ kind = "ricker", amplitude_g = {AMPLITUDE_G}, peak_frequency_hz = {} }}"#,
+            f_quarter / G_LEVEL
+        ),
+    );
     assert!(text.contains("ricker") && text.contains(&format!("steps = {steps}")));
     let s = Scenario::parse(&text, "elastic.toml").unwrap();
     let dir = tempfile::tempdir().unwrap();

@@ -30,18 +30,12 @@ use quicksand_io::scenario::Scenario;
 fn scenario(amplitude_g: f64, cycles: u32, dissipation_s: f64) -> String {
     let dt = 3.2075e-6;
     let steps = ((0.005 + 0.01 * cycles as f64 + dissipation_s) / dt).ceil() as u64 + 2;
-    let text = quicksand_io::scenario::DEFAULT_SCENARIO;
-    let out = text
-        .replace("steps = 50000", &format!("steps = {steps}"))
-        .replace(
-            "csv_every_steps = 1000",
-            &format!("csv_every_steps = {steps}"),
-        )
-        .replace("vtk_every_steps = 10000", "vtk_every_steps = 0")
-        .replace(
-            "amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5",
-            &format!("amplitude_g = {amplitude_g}, frequency_hz = 2.0, cycles = {cycles}"),
-        );
+    let out = quicksand_validation::soil::default_column(
+        steps,
+        &format!(
+            r#"{{ kind = "sine", amplitude_g = {amplitude_g}, frequency_hz = 2.0, cycles = {cycles} }}"#
+        ),
+    );
     assert!(
         out.contains(&format!("cycles = {cycles}")) && out.contains(&format!("steps = {steps}"))
     );
