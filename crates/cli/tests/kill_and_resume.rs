@@ -18,10 +18,10 @@ fn quicksand() -> Command {
     c
 }
 
-/// The small column of `crates/io/tests/resume_shaking.rs` (40 grains, 4 mm, 50 g) for 1,500
-/// fluid steps: about 2 s on two cores.
+/// The small column of `crates/io/tests/resume_shaking.rs` (40 grains, 4 mm, 50 g) for 1,000
+/// fluid steps: 2-4 s on two cores, most of it the checkpoints every 18 ms of wall clock.
 const SCENARIO: &str = concat!(
-    "[run]\nsteps = 1500\ncsv_every_steps = 30\nvtk_every_steps = 250\n",
+    "[run]\nsteps = 1000\ncsv_every_steps = 30\nvtk_every_steps = 250\n",
     "checkpoint_every_steps = 200\ncheckpoint_every_minutes = 0.0003\n",
     include_str!("../../io/tests/fixtures/small_shaking_column.toml")
 );
@@ -148,7 +148,7 @@ fn a_run_killed_at_random_moments_leaves_complete_files_and_resumes_to_the_same_
     assert!(run(&file, &straight).wait().unwrap().success());
     let duration = t0.elapsed();
     let expected = results(&straight);
-    assert!(expected.contains_key("layers.csv") && expected.contains_key("fluid_001500.vti"));
+    assert!(expected.contains_key("layers.csv") && expected.contains_key("fluid_001000.vti"));
 
     let mut rng = Lcg(20261214);
     let mut moments = vec![Duration::from_millis(40)];
