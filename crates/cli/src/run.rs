@@ -207,7 +207,7 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         let s = &report.final_state;
         tracing::info!(
             "done: {} fluid steps, {} grains ({} DEM sub-steps per 2 fluid steps), {:.3e} s \
-             simulated, {:.1} s wall, {:.1} MLUPS",
+             simulated, {:.1} s wall, {:.1} MLUPS while stepping",
             s.step,
             report.grains,
             report.dem_sub_steps,

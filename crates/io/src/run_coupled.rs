@@ -59,12 +59,14 @@ pub struct CoupledReport {
     pub grains: usize,
     /// DEM sub-steps per coupled step.
     pub dem_sub_steps: usize,
-    /// Wall-clock time of the stepping (s).
+    /// Wall-clock time of the stepping loop (s): the steps and the records, VTK files and
+    /// checkpoints written between them; the sum of `time_breakdown_s`.
     pub wall_s: f64,
-    /// Million lattice-cell updates per second, counting all cells.
+    /// Million lattice-cell updates per second of the steps alone (output left out, so that it
+    /// compares with `quicksand bench`), counting all cells.
     pub mlups: f64,
-    /// Wall-clock time of the stepping by part (s): fluid, coupling and grains from the model,
-    /// output the records and files written during the stepping.
+    /// Wall-clock time of the stepping loop by part (s): fluid, coupling and grains from the
+    /// model, output the records and files written during the loop.
     pub time_breakdown_s: TimeBreakdown,
     /// Per-run values of a shaking run (`[shaking]`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -426,7 +428,7 @@ pub fn run_coupled_with(
         final_state: model.fluid_summary(),
         grains: model.grains().particles().len(),
         dem_sub_steps: model.sub_steps(),
-        wall_s: stepping_s,
+        wall_s: stepping_s + output_s,
         mlups: cells * (total - start) as f64 / stepping_s.max(1e-12) / 1e6,
         shaking,
         files,
