@@ -94,15 +94,26 @@ pub(crate) struct CellGrid {
 impl CellGrid {
     /// Cells at least `range_m` wide, covering x, y of the box and z of `z_min..=z_max` (open
     /// z) or of the box (periodic z, the bounds then unused).
-    pub fn new(bx: &PeriodicBox, range_m: f64, z_min: f64, z_max: f64) -> Self {
+    ///
+    /// An open z gets at most `max_layers` cell layers (>= 2): where the grains spread over
+    /// more (grains flung far apart by a run that blew up), the layers grow taller than
+    /// `range_m` instead, which keeps every contact within neighbouring cells and the grid's
+    /// memory bounded by the caller's cap.
+    pub fn new(bx: &PeriodicBox, range_m: f64, z_min: f64, z_max: f64, max_layers: usize) -> Self {
         let nx = ((bx.length_x_m / range_m).floor() as usize).max(1);
         let ny = ((bx.length_y_m / range_m).floor() as usize).max(1);
         let (nz, inv_cz, z0) = if bx.periodic_z() {
             let nz = ((bx.length_z_m / range_m).floor() as usize).max(1);
             (nz, nz as f64 / bx.length_z_m, 0.0)
         } else {
-            let nz = (((z_max - z_min) / range_m).floor() as usize + 1).max(1);
-            (nz, 1.0 / range_m, z_min)
+            let layers = ((z_max - z_min) / range_m).floor() + 1.0;
+            let cap = max_layers.max(2);
+            if layers <= cap as f64 {
+                ((layers as usize).max(1), 1.0 / range_m, z_min)
+            } else {
+                // Height (z_max - z_min) / (cap - 1) >= range_m, so z_max falls in the last layer.
+                (cap, (cap - 1) as f64 / (z_max - z_min), z_min)
+            }
         };
         Self {
             nx,

@@ -495,6 +495,11 @@ impl System {
     /// Sorts the grains by cell, rebuilds the Verlet list and carries the contact history over
     /// by id.
     fn rebuild(&mut self) {
+        // Far more layers than any packing needs (a settled column of n grains spans about
+        // n^(1/3) of them); the cap only binds for grains scattered far along an open z.
+        fn max_cell_layers(n: usize) -> usize {
+            4 * n + 64
+        }
         let n = self.particles.len();
         let skin = self.config.skin_m;
         let bx = self.bx;
@@ -513,7 +518,7 @@ impl System {
             z_min = 0.0;
             z_max = 0.0;
         }
-        let grid = CellGrid::new(&bx, range, z_min, z_max);
+        let grid = CellGrid::new(&bx, range, z_min, z_max, max_cell_layers(n));
         let sc = &mut self.scratch;
         sc.keys.clear();
         sc.keys.extend(

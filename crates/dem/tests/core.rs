@@ -231,6 +231,38 @@ fn porosity_and_coordination_of_simple_layouts() {
     assert_eq!(c.rattlers, 0);
 }
 
+/// Grains scattered far along the open z (as after a run blew up) keep the linked-cell grid
+/// small: a grain 10^8 m above a touching pair made the grid 5 x 10^10 cell layers deep (an
+/// allocation of terabytes) before the layer cap. The pair's contact is still found.
+#[test]
+fn grains_far_apart_along_z_keep_the_cell_grid_small() {
+    let r = 1e-3;
+    let specs = [
+        ParticleSpec::at_rest(r, 0, DVec3::new(2e-3, 5e-3, 5e-3)),
+        ParticleSpec::at_rest(r, 0, DVec3::new(3.999e-3, 5e-3, 5e-3)),
+        ParticleSpec::at_rest(r, 0, DVec3::new(5e-3, 5e-3, 1e8)),
+    ];
+    let mut cfg = DemConfig::new(1e-2, 1e-2, 1e-7, 1e-4);
+    cfg.gravity_m_s2 = DVec3::ZERO;
+    let mut sys = System::new(
+        cfg,
+        vec![sand()],
+        &law_00(ContactLaw::hertz_mindlin(0.5, 0.5)),
+        &specs,
+        vec![],
+    )
+    .unwrap();
+    sys.run(10);
+    let mut pairs = Vec::new();
+    sys.for_each_contact(|c| {
+        if let Some(j) = c.j {
+            let p = sys.particles();
+            pairs.push((p.id[c.i].min(p.id[j]), p.id[c.i].max(p.id[j])));
+        }
+    });
+    assert_eq!(pairs, vec![(0, 1)]);
+}
+
 #[test]
 fn small_benchmark_runs() {
     let r = quicksand_dem::bench::run_bench(&quicksand_dem::bench::BenchOptions {
