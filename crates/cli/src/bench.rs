@@ -271,10 +271,13 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                 tau,
             };
             let r = pool.install(|| run_coupled_bench(&opts))?;
+            let parts = r.coupled_parts_s;
+            let total = (parts.fluid_s + parts.coupling_s + parts.grains_s).max(f64::MIN_POSITIVE);
             println!(
                 "coupled {} grains, {}x{}x{} cells (solid fraction {:.3}), {} threads, {} fluid \
                  steps, {} DEM sub-steps per 2 fluid steps: {:.1} MLUPS coupled, {:.1} MLUPS \
-                 fluid only ({:.2}x), {:.2} M grain-steps/s",
+                 fluid only ({:.2}x), {:.2} M grain-steps/s; coupled time {:.0} % fluid steps, \
+                 {:.0} % coupling, {:.0} % DEM",
                 r.particles,
                 r.cells[0],
                 r.cells[1],
@@ -286,7 +289,10 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                 r.mlups,
                 r.fluid_only_mlups,
                 r.ratio,
-                r.grain_steps_per_s / 1e6
+                r.grain_steps_per_s / 1e6,
+                100.0 * r.coupled_parts_s.fluid_s / total,
+                100.0 * r.coupled_parts_s.coupling_s / total,
+                100.0 * r.coupled_parts_s.grains_s / total,
             );
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&r)?)

@@ -66,6 +66,10 @@ pub struct CoupledBenchReport {
     pub ratio: f64,
     /// Grain-steps (DEM sub-steps times grains) per second of the coupled run.
     pub grain_steps_per_s: f64,
+    /// Wall time of the coupled run by part of [`CoupledModel::step`] (s): the fluid steps with
+    /// their moving-body links, the coupling outside them (mapping, covering, loads) and the DEM
+    /// sub-steps.
+    pub coupled_parts_s: crate::coupled::StepTimes,
 }
 
 /// Builds the benchmark's coupled model.
@@ -127,11 +131,18 @@ pub fn run_coupled_bench(opts: &CoupledBenchOptions) -> Result<CoupledBenchRepor
     let cells = dims.cells() as f64;
     // Warm-up: one pair builds the plan and the exchange buffers.
     model.step()?;
+    let before = model.step_times();
     let t0 = Instant::now();
     for _ in 0..pairs {
         model.step()?;
     }
     let coupled_s = t0.elapsed().as_secs_f64();
+    let after = model.step_times();
+    let coupled_parts_s = crate::coupled::StepTimes {
+        fluid_s: after.fluid_s - before.fluid_s,
+        coupling_s: after.coupling_s - before.coupling_s,
+        grains_s: after.grains_s - before.grains_s,
+    };
     // The same lattice with the grains' cells as resting obstacles.
     let mut fluid = LatticeD3Q15::new(&LatticeConfig {
         dims,
@@ -171,5 +182,6 @@ pub fn run_coupled_bench(opts: &CoupledBenchOptions) -> Result<CoupledBenchRepor
         fluid_only_mlups,
         ratio: mlups / fluid_only_mlups,
         grain_steps_per_s: (np * model.sub_steps()) as f64 * pairs as f64 / coupled_s,
+        coupled_parts_s,
     })
 }
