@@ -126,8 +126,16 @@ impl RowPlan {
         }
         self.bodies.sort_unstable();
         self.bodies.dedup();
+        // Links come in runs of one body: search only where the body changes.
+        let mut last = (NO_BODY, 0u32);
         for l in &mut self.moving {
-            l.slot = self.bodies.binary_search(&l.body).unwrap_or(0) as u32;
+            if l.body != last.0 {
+                last = (
+                    l.body,
+                    self.bodies.binary_search(&l.body).unwrap_or(0) as u32,
+                );
+            }
+            l.slot = last.1;
         }
     }
 }
@@ -410,81 +418,114 @@ impl Plan {
         }
         affected.sort_unstable();
         affected.dedup();
-        // `affected` is sorted by cell index, so grouped by row and ascending in x within one:
-        // each row's link lists are rebuilt in one merge pass (the old links of the affected
-        // cells dropped, their new ones put in their place) rather than cut and spliced per cell.
-        let mut touched = Vec::new();
-        let (mut obs, mut mov) = (Vec::new(), Vec::new());
+        // `affected` is sorted by cell index, so grouped by row and ascending in x within one.
+        // Each row's link lists are rebuilt in one merge pass (the old links of the affected
+        // cells dropped, their new ones put in their place) rather than cut and spliced per
+        // cell; rows are independent, so they are rebuilt in parallel, each a pure function of
+        // the flags and owners.
+        let mut groups: Vec<(usize, usize, usize)> = Vec::new();
         let mut k = 0;
         while k < affected.len() {
             let r = affected[k] / dims.nx;
             let end = k + affected[k..].partition_point(|&a| a / dims.nx == r);
-            if dirty[r] {
-                k = end;
-                continue;
+            if !dirty[r] {
+                groups.push((r, k, end));
             }
-            let (y, z) = (r % dims.ny, r / dims.ny);
-            let row = &mut self.rows[r];
-            obs.clear();
-            mov.clear();
-            let (mut io, mut im) = (0, 0);
-            for &a in &affected[k..end] {
-                let x = a - r * dims.nx;
-                let xu = x as u32;
-                while io < row.obstacle.len() && row.obstacle[io].x < xu {
-                    obs.push(row.obstacle[io]);
-                    io += 1;
-                }
-                while io < row.obstacle.len() && row.obstacle[io].x == xu {
-                    io += 1;
-                }
-                while im < row.moving.len() && row.moving[im].x < xu {
-                    mov.push(row.moving[im]);
-                    im += 1;
-                }
-                while im < row.moving.len() && row.moving[im].x == xu {
-                    im += 1;
-                }
-                for i in 1..Q {
-                    let (n, _) = upstream(dims, faces, [x, y, z], S::E[i])
-                        .expect("inner cells' links stay inside the domain");
-                    if flags[n] != 0 {
-                        let b = owner[n];
-                        if b == NO_BODY {
-                            obs.push(ObstacleLink {
-                                x: xu,
-                                dir: i as u8,
-                                solid: n as u32,
-                                solid_row: (n / dims.nx) as u32,
-                                seam: 0,
-                            });
-                        } else {
-                            mov.push(BodyLink {
-                                x: xu,
-                                dir: i as u8,
-                                solid: n as u32,
-                                solid_row: (n / dims.nx) as u32,
-                                seam: 0,
-                                body: b,
-                                slot: 0,
-                            });
-                        }
-                    }
-                }
-            }
-            obs.extend_from_slice(&row.obstacle[io..]);
-            mov.extend_from_slice(&row.moving[im..]);
-            std::mem::swap(&mut row.obstacle, &mut obs);
-            std::mem::swap(&mut row.moving, &mut mov);
-            touched.push(r);
             k = end;
         }
-        touched.sort_unstable();
-        touched.dedup();
-        for r in touched {
-            self.rows[r].refresh_bodies::<S, Q>(dims, faces, flags, owner, partial, r);
+        let mut work: Vec<(&mut RowPlan, usize, usize, usize)> = Vec::with_capacity(groups.len());
+        let mut next = groups.iter().peekable();
+        for (r, row) in self.rows.iter_mut().enumerate() {
+            match next.peek() {
+                Some(&&(g, s, e)) if g == r => {
+                    work.push((row, r, s, e));
+                    next.next();
+                }
+                Some(_) => {}
+                None => break,
+            }
+        }
+        let affected = &affected;
+        work.into_par_iter().with_min_len(16).for_each_init(
+            || (Vec::new(), Vec::new()),
+            |(obs, mov), (row, r, start, end)| {
+                relink_row::<S, Q>(
+                    dims,
+                    faces,
+                    flags,
+                    owner,
+                    &affected[start..end],
+                    r,
+                    row,
+                    obs,
+                    mov,
+                );
+                row.refresh_bodies::<S, Q>(dims, faces, flags, owner, partial, r);
+            },
+        );
+    }
+}
+
+/// Rebuilds the obstacle and body links of the cells at `xs` (ascending, inner cells of row
+/// `r`) in one merge pass over the row's lists, `obs` and `mov` as scratch (they come back
+/// holding the row's old lists).
+#[allow(clippy::too_many_arguments)]
+fn relink_row<S: Stencil<Q>, const Q: usize>(
+    dims: &Dims,
+    faces: &[FaceBoundary; 6],
+    flags: &[u8],
+    owner: &[u32],
+    xs: &[usize],
+    r: usize,
+    row: &mut RowPlan,
+    obs: &mut Vec<ObstacleLink>,
+    mov: &mut Vec<BodyLink>,
+) {
+    let (y, z) = (r % dims.ny, r / dims.ny);
+    obs.clear();
+    mov.clear();
+    let (mut io, mut im) = (0, 0);
+    for &a in xs {
+        let x = a - r * dims.nx;
+        let xu = x as u32;
+        // Copy the links of the cells before x, skip those of x.
+        let lo = io + row.obstacle[io..].partition_point(|l| l.x < xu);
+        obs.extend_from_slice(&row.obstacle[io..lo]);
+        io = lo + row.obstacle[lo..].partition_point(|l| l.x == xu);
+        let lo = im + row.moving[im..].partition_point(|l| l.x < xu);
+        mov.extend_from_slice(&row.moving[im..lo]);
+        im = lo + row.moving[lo..].partition_point(|l| l.x == xu);
+        for i in 1..Q {
+            let (n, _) = upstream(dims, faces, [x, y, z], S::E[i])
+                .expect("inner cells' links stay inside the domain");
+            if flags[n] != 0 {
+                let b = owner[n];
+                if b == NO_BODY {
+                    obs.push(ObstacleLink {
+                        x: xu,
+                        dir: i as u8,
+                        solid: n as u32,
+                        solid_row: (n / dims.nx) as u32,
+                        seam: 0,
+                    });
+                } else {
+                    mov.push(BodyLink {
+                        x: xu,
+                        dir: i as u8,
+                        solid: n as u32,
+                        solid_row: (n / dims.nx) as u32,
+                        seam: 0,
+                        body: b,
+                        slot: 0,
+                    });
+                }
+            }
         }
     }
+    obs.extend_from_slice(&row.obstacle[io..]);
+    mov.extend_from_slice(&row.moving[im..]);
+    std::mem::swap(&mut row.obstacle, obs);
+    std::mem::swap(&mut row.moving, mov);
 }
 
 /// Removes the links of the cell at `x` from a row's lists (sorted by x).
