@@ -17,43 +17,65 @@ use crate::Grid;
 /// Reusable buffers of [`map_grains`].
 #[derive(Debug, Default, Clone)]
 pub struct MapScratch {
-    depth: Vec<f64>,
+    /// Each grain's centre in node coordinates, radius in spacings and id, by storage index.
+    spheres: Vec<([f64; 3], f64, u32)>,
+    /// Storage index of each grain id.
+    index_of_id: Vec<u32>,
     plane_grains: Vec<Vec<u32>>,
 }
 
 /// Fills `cover[c]` with the id of the grain covering node `c`, or [`NO_BODY`]. Parallel over
 /// z-planes, each a pure function of the grains.
+///
+/// A node's depth in a grain is computed only where a second grain reaches a claimed node (a
+/// contact's overlap), from the claimant's sphere, with the same operations as the newcomer's:
+/// the result is that of keeping every node's depth, without its 8 bytes per cell.
 pub fn map_grains(grid: &Grid, grains: &Particles, cover: &mut [u32], scratch: &mut MapScratch) {
     let d = grid.dims;
     let dx = grid.units.dx_m;
     let plane = d.nx * d.ny;
-    scratch.depth.resize(d.cells(), 0.0);
     scratch.plane_grains.resize(d.nz, Vec::new());
     for p in &mut scratch.plane_grains {
         p.clear();
     }
+    scratch.spheres.clear();
+    scratch.index_of_id.clear();
     // Grains by the z-planes they reach, in index order (the depth rule makes order irrelevant).
     for i in 0..grains.len() {
         let c = grid.node_coordinates(grains.position_m[i]);
         let r = grains.radius_m[i] / dx;
+        let id = grains.id[i];
+        scratch.spheres.push((c, r, id));
+        let slot = id as usize;
+        if scratch.index_of_id.len() <= slot {
+            scratch.index_of_id.resize(slot + 1, u32::MAX);
+        }
+        scratch.index_of_id[slot] = i as u32;
         for k in node_range(c[2] - r, c[2] + r, d.nz, grid.periodic[2]) {
             scratch.plane_grains[k].push(i as u32);
         }
     }
     let periods = grid.periods();
+    let spheres = &scratch.spheres;
+    let index_of_id = &scratch.index_of_id;
+    // r - |node - centre| of node (ix, jy, k) in sphere `s` (minimum image), or None outside.
+    let depth = |s: &([f64; 3], f64, u32), ix: usize, jy: usize, k: usize| -> Option<f64> {
+        let (c, r, _) = *s;
+        let dz = periods.min_image([0.0, 0.0, k as f64], [0.0, 0.0, c[2]])[2];
+        let dy = periods.min_image([0.0, jy as f64, 0.0], [0.0, c[1], 0.0])[1];
+        let dxv = periods.min_image([ix as f64, 0.0, 0.0], [c[0], 0.0, 0.0])[0];
+        let d2 = dxv * dxv + dy * dy + dz * dz;
+        (d2 < r * r).then(|| r - d2.sqrt())
+    };
     cover
         .par_chunks_mut(plane)
-        .zip(scratch.depth.par_chunks_mut(plane))
         .zip(scratch.plane_grains.par_iter())
         .enumerate()
-        .for_each(|(k, ((cov, depth), list))| {
+        .for_each(|(k, (cov, list))| {
             cov.fill(NO_BODY);
-            depth.fill(f64::NEG_INFINITY);
             for &i in list {
-                let i = i as usize;
-                let c = grid.node_coordinates(grains.position_m[i]);
-                let r = grains.radius_m[i] / dx;
-                let id = grains.id[i];
+                let s = &spheres[i as usize];
+                let (c, r, id) = *s;
                 let dz = periods.min_image([0.0, 0.0, k as f64], [0.0, 0.0, c[2]])[2];
                 let rz2 = r * r - dz * dz;
                 if rz2 <= 0.0 {
@@ -73,12 +95,17 @@ pub fn map_grains(grid: &Grid, grains: &Particles, cover: &mut [u32], scratch: &
                         if d2 >= r * r {
                             continue;
                         }
-                        let depth_here = r - d2.sqrt();
                         let n = ix + d.nx * jy;
-                        let better =
-                            depth_here > depth[n] || (depth_here == depth[n] && id < cov[n]);
-                        if better {
-                            depth[n] = depth_here;
+                        let held = cov[n];
+                        if held == NO_BODY {
+                            cov[n] = id;
+                            continue;
+                        }
+                        // Deeper wins, ties to the lower id.
+                        let here = r - d2.sqrt();
+                        let other = &spheres[index_of_id[held as usize] as usize];
+                        let there = depth(other, ix, jy, k).unwrap_or(f64::NEG_INFINITY);
+                        if here > there || (here == there && id < held) {
                             cov[n] = id;
                         }
                     }

@@ -418,9 +418,30 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             });
         }
         let nb = self.bodies.len();
-        // b + 1 maps NO_BODY to 0: one vectorised maximum checks every entry, the search for
-        // the offending one runs only on error.
-        let top = cover.iter().map(|&b| b.wrapping_add(1)).max().unwrap_or(0);
+        // A step pair changes few cells: blocks whose owners are unchanged (a memcmp) are
+        // skipped, the rest searched cell by cell, in parallel and collected in block order.
+        // b + 1 maps NO_BODY to 0, so one vectorised maximum per block checks every entry; the
+        // search for the offending one runs only on error.
+        const BLOCK: usize = 1 << 14;
+        let per_block: Vec<(u32, Vec<usize>)> = self
+            .owner
+            .par_chunks(BLOCK)
+            .zip(cover.par_chunks(BLOCK))
+            .enumerate()
+            .map(|(k, (a, b))| {
+                let top = b.iter().map(|&v| v.wrapping_add(1)).max().unwrap_or(0);
+                let changed = if a == b {
+                    Vec::new()
+                } else {
+                    (0..a.len())
+                        .filter(|&j| a[j] != b[j])
+                        .map(|j| k * BLOCK + j)
+                        .collect()
+                };
+                (top, changed)
+            })
+            .collect();
+        let top = per_block.iter().map(|p| p.0).max().unwrap_or(0);
         if top as usize > nb {
             let b = cover
                 .iter()
@@ -439,17 +460,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         let mut uncovered = Vec::new();
         let mut covered = Vec::new();
         let mut changes = Vec::new();
-        // A step pair changes few cells: skip blocks whose owners are unchanged (a memcmp).
-        const BLOCK: usize = 256;
-        let changed = self
-            .owner
-            .chunks(BLOCK)
-            .zip(cover.chunks(BLOCK))
-            .enumerate()
-            .filter(|(_, (a, b))| a != b)
-            .flat_map(|(k, (a, _))| k * BLOCK..k * BLOCK + a.len())
-            .collect::<Vec<_>>();
-        for c in changed {
+        for c in per_block.into_iter().flat_map(|p| p.1) {
             let (old, new) = (self.owner[c], cover[c]);
             if old == new || (old == NO_BODY && self.flags[c] != 0) {
                 continue;
@@ -810,7 +821,10 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
 
     /// Number of fluid cells.
     pub fn fluid_cells(&self) -> usize {
-        self.flags.iter().filter(|&&f| f == 0).count()
+        self.flags
+            .par_chunks(1 << 16)
+            .map(|f| f.iter().filter(|&&f| f == 0).count())
+            .sum()
     }
 
     /// Bytes of population storage.
