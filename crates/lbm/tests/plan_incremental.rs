@@ -5,10 +5,10 @@ use quicksand_lbm::{
     BodyMotion, Collision, Dims, FaceBoundary, Lattice, LatticeConfig, D3Q15, NO_BODY,
 };
 
-fn sorted_links(row: &RowPlan) -> Vec<(u32, u8, u32, u32)> {
+fn sorted_links(row: &RowPlan) -> Vec<(u32, u8, u32, u32, i8)> {
     row.moving
         .iter()
-        .map(|l| (l.x, l.dir, l.solid, l.body))
+        .map(|l| (l.x, l.dir, l.solid, l.body, l.seam))
         .collect()
 }
 
@@ -30,6 +30,8 @@ fn incremental_plan_equals_full_rebuild() {
     })
     .unwrap();
     lat.set_solid(12, 3, 9, true).unwrap();
+    // A resting obstacle at the x seam, next to the grain that crosses it.
+    lat.set_solid(23, 15, 6, true).unwrap();
     let mut centres = [[6.3, 5.2, 8.1], [15.7, 12.4, 9.6], [0.4, 17.0, 5.0]];
     let radii = [3.3, 4.1, 2.6];
     let velocity = [

@@ -198,6 +198,17 @@ fn upstream(
     Some((dims.index(n[0], n[1], n[2]), x_wrapped))
 }
 
+/// [`ObstacleLink::seam`] of the link of the cell at `x` against e_i: across the seam
+/// (`wrapped`) the upstream x is -1 or nx, a ghost cell.
+#[inline]
+fn seam_of<S: Stencil<Q>, const Q: usize>(x: usize, i: usize, wrapped: bool) -> i8 {
+    match (wrapped, (x as i64) < S::E[i][0] as i64) {
+        (false, _) => 0,
+        (true, true) => -1,
+        (true, false) => 1,
+    }
+}
+
 fn build_row<S: Stencil<Q>, const Q: usize>(
     dims: &Dims,
     faces: &[FaceBoundary; 6],
@@ -233,16 +244,7 @@ fn build_row<S: Stencil<Q>, const Q: usize>(
                         Some((n, wrapped)) => {
                             if flags[n] != 0 {
                                 let b = owner[n];
-                                // Across the seam the upstream x is -1 or nx (a ghost cell).
-                                let seam = if wrapped {
-                                    if (x as i64) < S::E[i][0] as i64 {
-                                        -1
-                                    } else {
-                                        1
-                                    }
-                                } else {
-                                    0
-                                };
+                                let seam = seam_of::<S, Q>(x, i, wrapped);
                                 if b == NO_BODY {
                                     links_obstacle.push(ObstacleLink {
                                         x: x as u32,
@@ -360,9 +362,10 @@ impl Plan {
     /// Updates the plan in place after the flags or owners of `changes` changed, touching only
     /// the cells within one link of them: a moving grain changes a few cells per step, and
     /// re-planning whole rows would cost as much as the fluid step. Cells within two cells of a
-    /// non-periodic face or of the periodic x seam (where links take the general path) are left
-    /// to a full re-plan of their rows, marked in `dirty`, as are all changes while partially
-    /// saturated cells are in use. The result equals a full re-plan.
+    /// non-periodic face (where links take the general path) are left to a full re-plan of
+    /// their rows, marked in `dirty`, as are all changes while partially saturated cells are in
+    /// use; links across the periodic x seam get their ghost cell as a full re-plan gives it.
+    /// The result equals a full re-plan.
     #[allow(clippy::too_many_arguments)]
     pub fn update_cells<S: Stencil<Q>, const Q: usize>(
         &mut self,
@@ -378,9 +381,9 @@ impl Plan {
         let inner = |p: [usize; 3]| {
             (0..3).all(|a| {
                 let n = dims.extent(a);
-                // x: links across the seam carry their ghost cell (`seam`), left to a full
-                // re-plan of the row even when periodic.
-                if a == 0 || bounded[a] {
+                // Across a periodic face links wrap (across the x seam with their ghost cell,
+                // `seam`, as in `build_row`).
+                if bounded[a] {
                     p[a] >= 2 && p[a] + 2 < n
                 } else {
                     true
@@ -496,17 +499,18 @@ fn relink_row<S: Stencil<Q>, const Q: usize>(
         mov.extend_from_slice(&row.moving[im..lo]);
         im = lo + row.moving[lo..].partition_point(|l| l.x == xu);
         for i in 1..Q {
-            let (n, _) = upstream(dims, faces, [x, y, z], S::E[i])
+            let (n, wrapped) = upstream(dims, faces, [x, y, z], S::E[i])
                 .expect("inner cells' links stay inside the domain");
             if flags[n] != 0 {
                 let b = owner[n];
+                let seam = seam_of::<S, Q>(x, i, wrapped);
                 if b == NO_BODY {
                     obs.push(ObstacleLink {
                         x: xu,
                         dir: i as u8,
                         solid: n as u32,
                         solid_row: (n / dims.nx) as u32,
-                        seam: 0,
+                        seam,
                     });
                 } else {
                     mov.push(BodyLink {
@@ -514,7 +518,7 @@ fn relink_row<S: Stencil<Q>, const Q: usize>(
                         dir: i as u8,
                         solid: n as u32,
                         solid_row: (n / dims.nx) as u32,
-                        seam: 0,
+                        seam,
                         body: b,
                         slot: 0,
                     });
