@@ -103,10 +103,13 @@ impl RowPlan {
     ) {
         let (y, z) = (r % dims.ny, r / dims.ny);
         self.bodies.clear();
-        // Neighbouring links mostly belong to the same body: skip repeats before the sort.
+        // Neighbouring links mostly belong to one body, or alternate between the two grains a
+        // cell lies between: skip repeats of the last two before the sort.
+        let mut recent = [NO_BODY; 2];
         for l in &self.moving {
-            if self.bodies.last() != Some(&l.body) {
+            if l.body != recent[0] && l.body != recent[1] {
                 self.bodies.push(l.body);
+                recent = [l.body, recent[0]];
             }
         }
         for &x in self.partial.iter().chain(&self.boundary) {
@@ -126,16 +129,19 @@ impl RowPlan {
         }
         self.bodies.sort_unstable();
         self.bodies.dedup();
-        // Links come in runs of one body: search only where the body changes.
-        let mut last = (NO_BODY, 0u32);
+        // The same two-body memory: search only for a body not among the last two seen.
+        let mut last = [(NO_BODY, 0u32); 2];
         for l in &mut self.moving {
-            if l.body != last.0 {
-                last = (
-                    l.body,
-                    self.bodies.binary_search(&l.body).unwrap_or(0) as u32,
-                );
+            if l.body == last[0].0 {
+                l.slot = last[0].1;
+            } else if l.body == last[1].0 {
+                l.slot = last[1].1;
+                last.swap(0, 1);
+            } else {
+                let slot = self.bodies.binary_search(&l.body).unwrap_or(0) as u32;
+                l.slot = slot;
+                last = [(l.body, slot), last[0]];
             }
-            l.slot = last.1;
         }
     }
 }
