@@ -638,3 +638,42 @@ fn bench_dem_runs_the_lammps_chute_from_its_data_file_and_refuses_bad_ones() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--law must be linear"));
 }
+
+#[test]
+fn bench_coupled_writes_its_rates_and_where_the_coupled_time_went() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("c.json");
+    let o = quicksand()
+        .args(["bench", "coupled", "--particles", "100", "--steps", "4"])
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("MLUPS coupled") && out.contains("% fluid steps"),
+        "{out}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["kind"], "coupled");
+    assert_eq!(v["particles"], 100);
+    assert_eq!(v["steps"], 4);
+    let f = |k: &str| v[k].as_f64().unwrap();
+    assert!((f("ratio") - f("mlups") / f("fluid_only_mlups")).abs() < 1e-12);
+    // The parts cover the timed coupled steps (not the warm-up step before them): together at
+    // most the timed run's wall time, and most of it.
+    let cells: f64 = (0..3).map(|a| v["cells"][a].as_f64().unwrap()).product();
+    let coupled_s = cells * f("steps") / (f("mlups") * 1e6);
+    let parts = &v["coupled_parts_s"];
+    let part = |k: &str| parts[k].as_f64().unwrap();
+    let sum = part("fluid_s") + part("coupling_s") + part("grains_s");
+    assert!(["fluid_s", "coupling_s", "grains_s"]
+        .iter()
+        .all(|k| part(k) > 0.0));
+    assert!(
+        sum <= coupled_s * (1.0 + 1e-9) && sum > 0.5 * coupled_s,
+        "parts {sum} s of a {coupled_s} s run"
+    );
+}
