@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::material::{linear_from_restitution_duration, ContactLaw, Material};
 use crate::measure::contact_counts;
 use crate::rng::SplitMix64;
-use crate::{DemConfig, DemError, PairContactLaw, ParticleSpec, System, Wall};
+use crate::{DemConfig, DemError, ParticleSpec, System, Wall};
 
 /// Contact law of the benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -136,14 +136,10 @@ pub fn settled_packing(particles: usize, law: BenchLaw) -> Result<System, DemErr
         }
     };
     let cfg = DemConfig::new(length, length, dt, 0.2 * RADIUS_M);
-    let mut sys = System::new(
+    let mut sys = System::single_material(
         cfg,
-        vec![material],
-        &[PairContactLaw {
-            material_a: 0,
-            material_b: 0,
-            law: contact,
-        }],
+        material,
+        contact,
         &specs,
         vec![Wall::fixed(DVec3::ZERO, DVec3::Z, 0)],
     )?;
@@ -477,17 +473,7 @@ pub fn lammps_chute(data: &LammpsSphereData) -> Result<System, DemError> {
     let theta = 26.0f64.to_radians();
     let mut cfg = DemConfig::new(len.x, len.y, 1e-4, 0.1 * d0);
     cfg.gravity_m_s2 = DVec3::new(theta.sin(), 0.0, -theta.cos());
-    System::new(
-        cfg,
-        vec![material],
-        &[PairContactLaw {
-            material_a: 0,
-            material_b: 0,
-            law,
-        }],
-        &specs,
-        Vec::new(),
-    )
+    System::single_material(cfg, material, law, &specs, Vec::new())
 }
 
 /// Runs the chute benchmark as `in.chute.timed` does: 100 steps untimed, then `steps` timed

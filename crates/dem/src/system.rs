@@ -151,6 +151,22 @@ struct RebuildScratch {
 }
 
 impl System {
+    /// [`System::new`] with one material (id 0) and one contact law between its grains.
+    pub fn single_material(
+        config: DemConfig,
+        material: Material,
+        law: ContactLaw,
+        particles: &[ParticleSpec],
+        walls: Vec<Wall>,
+    ) -> Result<Self, DemError> {
+        let pair = PairContactLaw {
+            material_a: 0,
+            material_b: 0,
+            law,
+        };
+        Self::new(config, vec![material], &[pair], particles, walls)
+    }
+
     /// Builds a system; checks every parameter, that each pair of materials that can meet has a
     /// law, and that the time step respects the safety fraction.
     pub fn new(

@@ -14,9 +14,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 use quicksand_dem::measure::total_kinetic_energy_j;
 use quicksand_dem::rng::SplitMix64;
-use quicksand_dem::{
-    ContactLaw, DemConfig, Material, Motion, PairContactLaw, ParticleSpec, System, Wall,
-};
+use quicksand_dem::{ContactLaw, DemConfig, Material, Motion, ParticleSpec, System, Wall};
 use serde::{Deserialize, Serialize};
 
 use crate::gradation::{mass_percentile_diameter_m, Gradation};
@@ -1086,14 +1084,10 @@ impl Deposition {
         let mut cfg = DemConfig::new(spec.length_x_m, spec.length_y_m, 1e-12, 0.1 * d_min);
         cfg.gravity_m_s2 = DVec3::new(0.0, 0.0, -spec.settling_gravity_m_s2());
         cfg.local_damping = spec.local_damping;
-        let mut sys = System::new(
+        let mut sys = System::single_material(
             cfg,
-            vec![material],
-            &[PairContactLaw {
-                material_a: 0,
-                material_b: 0,
-                law,
-            }],
+            material,
+            law,
             &deposit.particle_specs(0),
             vec![Wall::fixed(DVec3::ZERO, DVec3::Z, 0)],
         )?;
@@ -1256,7 +1250,7 @@ mod tests {
             s.restitution,
             s.deposition_friction,
         );
-        let laws = [PairContactLaw {
+        let laws = [quicksand_dem::PairContactLaw {
             material_a: 0,
             material_b: 0,
             law,

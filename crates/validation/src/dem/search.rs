@@ -244,17 +244,7 @@ fn periodic_cloud() -> Result<System, DemError> {
     let mut cfg = DemConfig::new(length, length, 0.1 * (m / k).sqrt(), 0.2 * r0);
     cfg.gravity_m_s2 = DVec3::ZERO;
     cfg.length_z_m = Some(length);
-    System::new(
-        cfg,
-        vec![material()],
-        &[PairContactLaw {
-            material_a: 0,
-            material_b: 0,
-            law,
-        }],
-        &specs,
-        Vec::new(),
-    )
+    System::single_material(cfg, material(), law, &specs, Vec::new())
 }
 
 /// State (by id) after `steps` steps in a pool of `threads` threads: positions, velocities,
