@@ -185,7 +185,7 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                     .with_context(|| format!("cannot write {}", p.display()))?;
             }
             if save {
-                let p = quicksand_io::check::bench_cache_path()
+                let p = quicksand_scenario::check::bench_cache_path()
                     .context("no cache folder: set QUICKSAND_BENCH_JSON or HOME")?;
                 if let Some(dir) = p.parent() {
                     std::fs::create_dir_all(dir)

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use quicksand_io::check::{check_file, check_text, CheckReport, Quantity};
-use quicksand_io::cost::{bytes_text, duration_text, ThroughputChoice};
-use quicksand_io::scenario::DEFAULT_SCENARIO;
+use quicksand_scenario::check::{check_file, check_text, CheckReport, Quantity};
+use quicksand_scenario::cost::{bytes_text, duration_text, ThroughputChoice};
+use quicksand_scenario::DEFAULT_SCENARIO;
 
 /// Exit status of a scenario with problems.
 pub const EXIT_INVALID: u8 = 2;
@@ -24,7 +24,7 @@ pub struct CheckArgs {
 
 pub fn check(a: CheckArgs) -> Result<ExitCode> {
     if a.reference {
-        print!("{}", quicksand_io::schema::reference_markdown());
+        print!("{}", quicksand_scenario::schema::reference_markdown());
         return Ok(ExitCode::SUCCESS);
     }
     let choice = if a.no_calibrate {

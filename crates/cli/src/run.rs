@@ -9,13 +9,14 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use quicksand_io::check::{check_file, check_text};
-use quicksand_io::cost::{duration_text, ThroughputChoice};
-use quicksand_io::run::{run_fluid_with, RunControl, Settling};
-use quicksand_io::run_coupled::run_coupled_with;
-use quicksand_io::run_shaking::run_deposition;
-use quicksand_io::scenario::DEFAULT_SCENARIO;
-use quicksand_io::IoError;
+use quicksand_run::coupled::run_coupled_with;
+use quicksand_run::deposition::run_deposition;
+use quicksand_run::fluid::run_fluid_with;
+use quicksand_run::RunError;
+use quicksand_run::{RunControl, Settling};
+use quicksand_scenario::check::{check_file, check_text};
+use quicksand_scenario::cost::{duration_text, ThroughputChoice};
+use quicksand_scenario::DEFAULT_SCENARIO;
 
 use crate::check::quantity_rows;
 use crate::log::{self, Verbosity, PROGRESS};
@@ -254,10 +255,10 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
 
 /// The report of a finished run, or the exit status of one a signal interrupted (its message
 /// logged); other errors pass.
-fn finished<T>(result: Result<T, IoError>) -> Result<std::result::Result<T, ExitCode>> {
+fn finished<T>(result: Result<T, RunError>) -> Result<std::result::Result<T, ExitCode>> {
     log::finish_bar();
     match result {
-        Err(e @ IoError::Interrupted { .. }) => {
+        Err(e @ RunError::Interrupted { .. }) => {
             tracing::warn!("{e}");
             Ok(Err(ExitCode::from(EXIT_INTERRUPTED)))
         }

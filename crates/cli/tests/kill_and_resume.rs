@@ -18,12 +18,12 @@ fn quicksand() -> Command {
     c
 }
 
-/// The small column of `crates/io/tests/resume_shaking.rs` (40 grains, 4 mm, 50 g) for 1,000
+/// The small column of `crates/run/tests/resume_shaking.rs` (40 grains, 4 mm, 50 g) for 1,000
 /// fluid steps: 2-4 s on two cores, most of it the checkpoints every 18 ms of wall clock.
 const SCENARIO: &str = concat!(
     "[run]\nsteps = 1000\ncsv_every_steps = 30\nvtk_every_steps = 250\n",
     "checkpoint_every_steps = 200\ncheckpoint_every_minutes = 0.0003\n",
-    include_str!("../../io/tests/fixtures/small_shaking_column.toml")
+    include_str!("../../run/tests/fixtures/small_shaking_column.toml")
 );
 
 /// The shaking of [`SCENARIO`]: three cycles instead of the fixture's one.
@@ -96,7 +96,7 @@ fn incomplete(name: &str, bytes: &[u8]) -> Option<String> {
             .map(|e| e.to_string()),
         "log" => (!bytes.is_empty() && !bytes.ends_with(b"\n"))
             .then(|| "last log line not ended".to_string()),
-        "qsc" => quicksand_io::checkpoint::decode_checkpoint(bytes, Path::new(name))
+        "qsc" => quicksand_output::checkpoint::decode_checkpoint(bytes, Path::new(name))
             .err()
             .map(|e| e.to_string()),
         _ => Some("a file no run writes".into()),

@@ -2,7 +2,7 @@
 //!
 //! Required columns `x,y,z,radius` (m); optional `density` (kg/m^3), `fixed` (0/1 or
 //! true/false), `vx,vy,vz` (m/s) and `wx,wy,wz` (rad/s), in any order. The scenario reader of
-//! `quicksand-io` reads the same columns. Blank lines and lines starting with `#` are skipped.
+//! `quicksand-scenario` reads the same columns. Blank lines and lines starting with `#` are skipped.
 //! Numbers are written in Rust's shortest round-trip form, so a saved deposit reloads bit for
 //! bit. Errors carry the 1-based line number.
 

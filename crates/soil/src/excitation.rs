@@ -312,6 +312,25 @@ impl Excitation {
     }
 }
 
+impl Excitation {
+    /// The period of the dominant component (s): the largest-amplitude sine, or, for a record,
+    /// the duration over the number of zero crossings halved. The loading period of the
+    /// column's drainage numbers and of `quicksand check`'s estimates.
+    pub fn dominant_period_s(&self) -> f64 {
+        match self {
+            Excitation::Sines { components, .. } => components
+                .iter()
+                .max_by(|a, b| a.amplitude_g.abs().total_cmp(&b.amplitude_g.abs()))
+                .map_or(1.0, |c| 1.0 / c.frequency_hz),
+            Excitation::Record(r) => {
+                let a = &r.acceleration_m_s2;
+                let crossings = a.windows(2).filter(|w| w[0] * w[1] < 0.0).count().max(2);
+                2.0 * r.duration_s() / crossings as f64
+            }
+        }
+    }
+}
+
 /// An excitation ready for repeated evaluation (see [`Excitation::prepared`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedExcitation {
@@ -321,6 +340,13 @@ pub struct PreparedExcitation {
 }
 
 impl PreparedExcitation {
+    /// Largest |base velocity| (m/s) over `[0, duration_s]`, sampled at 2,000 points.
+    pub fn peak_velocity_m_s(&self, duration_s: f64) -> f64 {
+        (0..=2000)
+            .map(|k| self.state(duration_s * k as f64 / 2000.0).1.abs())
+            .fold(0.0, f64::max)
+    }
+
     /// (acceleration m/s^2, velocity m/s, displacement m) at `t_s`, as [`Excitation::state`].
     pub fn state(&self, t_s: f64) -> (f64, f64, f64) {
         match &self.excitation {

@@ -1,7 +1,7 @@
 //! Scenarios of the soil tests (`tests/liquefaction.rs`, `tests/elastic.rs`), built from the
 //! embedded default column (docs/soil.md, section 6).
 
-use quicksand_io::scenario::DEFAULT_SCENARIO;
+use quicksand_scenario::DEFAULT_SCENARIO;
 
 /// The base excitation line of the embedded default scenario.
 const DEFAULT_EXCITATION: &str =

@@ -19,8 +19,8 @@
 //! The stiffness grows with depth (Hertzian contacts, G ~ sigma'^(1/3)). Rayleigh's estimate
 //! from the measured deflection, which accounts for that, agrees with Vs / (4 H) within 1 %.
 
-use quicksand_io::run_coupled::run_coupled;
-use quicksand_io::scenario::{Scenario, DEFAULT_SCENARIO};
+use quicksand_run::coupled::run_coupled;
+use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
 use quicksand_soil::deposit::{prepare, SettleCriteria};
 use quicksand_soil::layers::{spectral_ratio, SpectralOptions, SpectralSmoothing};
 use quicksand_soil::shear_probe::pseudo_static_shear;

@@ -22,8 +22,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use quicksand_io::run_coupled::run_coupled;
-use quicksand_io::scenario::Scenario;
+use quicksand_run::coupled::run_coupled;
+use quicksand_scenario::Scenario;
 
 /// The embedded default scenario (docs/soil.md, section 6) with the base amplitude, the number
 /// of cycles and the dissipation time (s, model time) replaced.

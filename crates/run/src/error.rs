@@ -1,0 +1,102 @@
+//! Errors of a run. Lower-level errors are kept as sources, so that `{e:#}`-style reporters and
+//! `std::error::Error::source` walk the chain; each variant's message is the one line the CLI
+//! prints.
+
+use std::path::PathBuf;
+
+use quicksand_output::checkpoint::CheckpointError;
+use quicksand_output::OutputError;
+use quicksand_scenario::ScenarioError;
+use thiserror::Error;
+
+/// What can go wrong running a scenario.
+#[derive(Debug, Error)]
+pub enum RunError {
+    /// The scenario could not be read, checked or assembled.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A result file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A checkpoint could not be written, read or used.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// A file of the run folder could not be read or removed.
+    #[error("{action} {path}: {source}")]
+    File {
+        /// What was attempted.
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The resolved scenario could not be written as TOML.
+    #[error("{origin}: {source}")]
+    Resolve {
+        /// The scenario file.
+        origin: String,
+        /// The serialiser's error.
+        source: toml::ser::Error,
+    },
+    /// A fluid step failed (the stability guard stopped it).
+    #[error("{origin}: {source}")]
+    Fluid {
+        /// The scenario file.
+        origin: String,
+        /// The fluid model's error.
+        source: quicksand_sim::SimError,
+    },
+    /// A coupled step failed.
+    #[error("{origin}: at fluid step {step}: {source}")]
+    Coupled {
+        /// The scenario file.
+        origin: String,
+        /// Fluid steps done before the failing coupled step.
+        step: u64,
+        /// The coupled model's error.
+        source: quicksand_sim::CoupledError,
+    },
+    /// The soil job (deposition, shaking, layer records) failed.
+    #[error("{origin}: {context}{source}")]
+    Soil {
+        /// The scenario file, or the file being read or written.
+        origin: String,
+        /// What was being done, as a prefix of the message ("deposit: ", "" when none).
+        context: String,
+        /// The soil crate's error.
+        source: quicksand_soil::SoilError,
+    },
+    /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
+    #[error(
+        "run interrupted {when}; checkpoint written to {}: continue with \
+         `quicksand run --resume {}`",
+        .checkpoint.display(),
+        .folder.display()
+    )]
+    Interrupted {
+        /// Fluid steps taken (0 while the deposit is being prepared).
+        step: u64,
+        /// Where, in words ("after step 120", "during deposition, 0.035 s settled").
+        when: String,
+        /// The checkpoint written.
+        checkpoint: PathBuf,
+        /// The output folder.
+        folder: PathBuf,
+    },
+}
+
+impl RunError {
+    /// A soil error met while running `origin`, its message prefixed by `context`.
+    pub(crate) fn soil(
+        origin: impl Into<String>,
+        context: impl Into<String>,
+    ) -> impl FnOnce(quicksand_soil::SoilError) -> Self {
+        let (origin, context) = (origin.into(), context.into());
+        move |source| RunError::Soil {
+            origin,
+            context,
+            source,
+        }
+    }
+}

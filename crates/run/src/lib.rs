@@ -1,0 +1,20 @@
+//! The application layer: a scenario run from start to end, writing its results. The fluid run
+//! ([`fluid`]), the coupled run ([`coupled`]) with the soil job's deposition ([`deposition`])
+//! and shaking ([`shaking`]) halves, each resumable from its checkpoints ([`checkpoints`]) and
+//! controlled as [`control`] says. What a run writes while it steps is a list of
+//! [`reporters`], one per output, each with its own interval.
+//!
+//! The scenario is read, checked and assembled by `quicksand-scenario`; files are written by
+//! `quicksand-output`; the order of operations inside a step is `quicksand-sim`'s.
+
+pub mod checkpoints;
+pub mod control;
+pub mod coupled;
+pub mod deposition;
+pub mod error;
+pub mod fluid;
+pub mod reporters;
+pub mod shaking;
+
+pub use control::{Progress, RunControl, Settling};
+pub use error::RunError;

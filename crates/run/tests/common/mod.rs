@@ -1,0 +1,85 @@
+//! Helpers shared by the coupled and shaking resume tests (each test file uses a part).
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use quicksand_run::coupled::run_coupled_with;
+use quicksand_run::RunControl;
+use quicksand_run::RunError;
+use quicksand_scenario::Scenario;
+
+/// Where a run is stopped, as by SIGINT.
+#[derive(Debug, Clone, Copy)]
+pub enum Stop {
+    /// At the first chance: after the first settling interval of a deposition, or after the
+    /// first coupled step.
+    Now,
+    /// Once this many fluid steps are done.
+    AtStep(u64),
+}
+
+/// Runs `s` into a fresh folder, stopped (as by SIGINT) once `stop_at` fluid steps are done,
+/// then resumes it there to the end; returns the folder.
+pub fn stopped_and_resumed(s: &Scenario, origin: &str, stop_at: u64) -> tempfile::TempDir {
+    stopped_and_resumed_at(s, origin, &[Stop::AtStep(stop_at)])
+}
+
+/// Runs `s` into a fresh folder stopped at the first of `stops`, resumes it and stops it at
+/// the next, and so on, then resumes it to the end; returns the folder and the interruption
+/// messages.
+pub fn stopped_and_resumed_at(s: &Scenario, origin: &str, stops: &[Stop]) -> tempfile::TempDir {
+    stopped_and_resumed_with(s, origin, stops).0
+}
+
+/// [`stopped_and_resumed_at`], also returning the interruption messages.
+pub fn stopped_and_resumed_with(
+    s: &Scenario,
+    origin: &str,
+    stops: &[Stop],
+) -> (tempfile::TempDir, Vec<String>) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut said = Vec::new();
+    for (k, &at) in stops.iter().enumerate() {
+        let stop = AtomicBool::new(matches!(at, Stop::Now));
+        let mut progress = |done: u64, _| {
+            if matches!(at, Stop::AtStep(n) if done >= n) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        };
+        let control = RunControl {
+            resume: k > 0,
+            stop: Some(&stop),
+            settling: None,
+        };
+        let e = run_coupled_with(s, origin, dir.path(), dir.path(), &mut progress, control)
+            .unwrap_err();
+        assert!(matches!(e, RunError::Interrupted { .. }), "{e}");
+        said.push(e.to_string());
+    }
+    let control = RunControl {
+        resume: true,
+        stop: None,
+        settling: None,
+    };
+    run_coupled_with(s, origin, dir.path(), dir.path(), &mut |_, _| {}, control).unwrap();
+    (dir, said)
+}
+
+/// Requires the same file names and, checkpoints aside, the same bytes.
+pub fn assert_same_files(
+    got: &BTreeMap<String, Vec<u8>>,
+    expected: &BTreeMap<String, Vec<u8>>,
+    label: &str,
+) {
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        expected.keys().collect::<Vec<_>>(),
+        "{label}"
+    );
+    for (name, bytes) in expected {
+        if !name.starts_with("checkpoint") {
+            assert!(got[name] == *bytes, "{label}: {name} differs");
+        }
+    }
+}

@@ -1,0 +1,723 @@
+//! What a valid scenario will cost and what it derives, without allocating its lattice: the
+//! cell counts, the table of derived quantities, memory and disk, and the expected wall time
+//! from a measured lattice throughput (a cached `quicksand bench lbm --json` result, see
+//! [`bench_cache_path`], or a one-second calibration run).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use quicksand_units::DerivedFluid;
+use serde::Serialize;
+
+use crate::sections::fluid::{FaceSpec, Obstacle};
+use crate::Scenario;
+
+/// One derived quantity, in physical and (where it has one) lattice units.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Quantity {
+    /// What it is, with its symbol.
+    pub name: String,
+    /// Value in SI units.
+    pub si: Option<f64>,
+    /// SI unit ("-" when dimensionless).
+    pub si_unit: &'static str,
+    /// Value in lattice units (dx = dt = 1, fluid density 1).
+    pub lattice: Option<f64>,
+    /// Lattice unit.
+    pub lattice_unit: &'static str,
+}
+
+/// Where the default lattice throughput measurement is cached: `$QUICKSAND_BENCH_JSON` if set,
+/// else `$XDG_CACHE_HOME/quicksand/bench-lbm.json`, else `$HOME/.cache/quicksand/bench-lbm.json`.
+pub fn bench_cache_path() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("QUICKSAND_BENCH_JSON") {
+        return Some(PathBuf::from(p));
+    }
+    let base = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    Some(base.join("quicksand").join("bench-lbm.json"))
+}
+
+/// Below this many cells across a sphere's diameter a warning is given: staircase spheres of
+/// fewer than about 6 cells give drag and permeability errors of several per cent (Ladd 1994;
+/// Pan, Luo and Miller 2006 find ~10 cells per diameter for 1-2 % with TRT).
+pub const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
+/// Relative lattice density change of a pressure face above which a warning is given: the
+/// compressibility error of the weakly compressible lattice fluid is of this order.
+pub const PRESSURE_DENSITY_WARN: f64 = 0.01;
+/// Simulated time over viscous time below which the flow is warned to be far from steady.
+pub const STEADY_RATIO_WARN: f64 = 0.1;
+/// Bytes per cell of the populations: 15 directions of f64.
+pub const POPULATION_BYTES_PER_CELL: u64 = 15 * 8;
+/// Bytes per cell of the solid flags.
+pub const FLAG_BYTES_PER_CELL: u64 = 1;
+/// Bytes per cell held while a VTK field file is written: the moments (32), the four output
+/// fields (6 doubles, 48) and the encoded file before it is written atomically (about 64).
+pub const VTK_TRANSIENT_BYTES_PER_CELL: u64 = 32 + 48 + 64;
+/// Bytes per cell of one VTK field file on disk (six doubles, base64-encoded, measured on the
+/// examples).
+pub const VTK_FILE_BYTES_PER_CELL: u64 = 64;
+/// Cells per edge of the calibration box (an N^3 periodic box, 31 MiB: larger than the caches,
+/// like the runs worth estimating).
+pub const CALIBRATION_N: usize = 64;
+/// Seconds the calibration aims to take in all.
+pub const CALIBRATION_S: f64 = 1.0;
+/// Largest number of cells the lattice accepts.
+pub const MAX_CELLS: u64 = u32::MAX as u64;
+/// Cell-obstacle tests above which cells are not counted one by one.
+const COUNT_LIMIT: u64 = 200_000_000;
+
+/// Cell counts and times of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Geometry {
+    /// Cells of the lattice, `None` if above [`MAX_CELLS`].
+    pub cells_total: Option<u64>,
+    /// Fluid cells, when counted.
+    pub fluid_cells: Option<u64>,
+    /// Cell centres inside each obstacle (overlaps counted for each).
+    pub cells_per_obstacle: Vec<u64>,
+    /// Smallest sphere diameter in cells.
+    pub smallest_sphere_cells: Option<f64>,
+    /// Peak memory of the run (bytes), populations, flags and a VTK write.
+    pub memory_bytes: Option<u64>,
+    /// Simulated time steps * dt (s).
+    pub simulated_s: f64,
+    /// The length the flow must diffuse over: the smallest extent bounded by walls, else the
+    /// smallest extent of the box (m).
+    pub viscous_length_m: Option<f64>,
+    /// L^2 / nu (s).
+    pub viscous_time_s: Option<f64>,
+    /// simulated_s / viscous_time_s.
+    pub simulated_over_viscous: Option<f64>,
+}
+
+/// Counts cells and times; cheap (no lattice is allocated).
+pub fn geometry(s: &Scenario, d: &DerivedFluid) -> Geometry {
+    let [nx, ny, nz] = s.domain.cells.map(|n| n as u64);
+    let cells_total = nx
+        .checked_mul(ny)
+        .and_then(|v| v.checked_mul(nz))
+        .filter(|&c| c <= MAX_CELLS);
+    let dx = d.units.dx_m;
+    let mut per_obstacle = Vec::with_capacity(s.obstacle.len());
+    let mut budget = COUNT_LIMIT;
+    for o in &s.obstacle {
+        let (lo, hi) = match o {
+            Obstacle::Sphere { center_m, radius_m } => (
+                center_m.map(|c| c - radius_m),
+                center_m.map(|c| c + radius_m),
+            ),
+            Obstacle::Box { min_m, max_m } => (*min_m, *max_m),
+        };
+        let range = |a: usize, n: u64| {
+            let first = ((lo[a] / dx - 0.5).floor().max(0.0) as u64).min(n);
+            let last = ((hi[a] / dx - 0.5).ceil().max(-1.0) + 1.0).max(0.0) as u64;
+            first..last.min(n)
+        };
+        let (rx, ry, rz) = (range(0, nx), range(1, ny), range(2, nz));
+        let volume = (rx.end - rx.start) * (ry.end - ry.start) * (rz.end - rz.start);
+        if volume > budget {
+            per_obstacle.push(u64::MAX);
+            continue;
+        }
+        budget -= volume;
+        let mut n = 0;
+        for z in rz.clone() {
+            for y in ry.clone() {
+                for x in rx.clone() {
+                    let p = [x, y, z].map(|i| (i as f64 + 0.5) * dx);
+                    n += o.contains(p) as u64;
+                }
+            }
+        }
+        per_obstacle.push(n);
+    }
+    let fluid_cells = cells_total.and_then(|c| {
+        if s.obstacle.is_empty() {
+            Some(c)
+        } else if c.saturating_mul(s.obstacle.len() as u64) <= COUNT_LIMIT {
+            let mut solid = 0;
+            for z in 0..nz {
+                for y in 0..ny {
+                    for x in 0..nx {
+                        let p = [x, y, z].map(|i| (i as f64 + 0.5) * dx);
+                        solid += s.obstacle.iter().any(|o| o.contains(p)) as u64;
+                    }
+                }
+            }
+            Some(c - solid)
+        } else {
+            None
+        }
+    });
+    per_obstacle.retain(|&n| n != u64::MAX);
+    if per_obstacle.len() != s.obstacle.len() {
+        per_obstacle.clear();
+    }
+    let smallest_sphere_cells = s
+        .obstacle
+        .iter()
+        .filter_map(|o| match o {
+            Obstacle::Sphere { radius_m, .. } => Some(2.0 * radius_m / dx),
+            Obstacle::Box { .. } => None,
+        })
+        .min_by(f64::total_cmp);
+    let memory_bytes = cells_total.map(|c| {
+        let vtk = VTK_TRANSIENT_BYTES_PER_CELL;
+        c * (POPULATION_BYTES_PER_CELL + FLAG_BYTES_PER_CELL + vtk)
+    });
+    let faces = [
+        [s.domain.x_min, s.domain.x_max],
+        [s.domain.y_min, s.domain.y_max],
+        [s.domain.z_min, s.domain.z_max],
+    ];
+    let extent = s.domain.cells.map(|n| n as f64 * dx);
+    let walled = (0..3)
+        .filter(|&a| {
+            faces[a]
+                .iter()
+                .any(|f| matches!(f, FaceSpec::NoSlip | FaceSpec::MovingWall { .. }))
+        })
+        .map(|a| extent[a])
+        .min_by(f64::total_cmp);
+    let viscous_length_m = walled.or_else(|| extent.into_iter().min_by(f64::total_cmp));
+    let nu = s.fluid.kinematic_viscosity_m2_s;
+    let viscous_time_s = viscous_length_m.map(|l| l * l / nu);
+    let simulated_s = s.run.steps as f64 * d.units.dt_s;
+    Geometry {
+        cells_total,
+        fluid_cells,
+        cells_per_obstacle: per_obstacle,
+        smallest_sphere_cells,
+        memory_bytes,
+        simulated_s,
+        viscous_length_m,
+        viscous_time_s,
+        simulated_over_viscous: viscous_time_s.map(|t| simulated_s / t),
+    }
+}
+
+/// A row of the derived table.
+pub fn quantity(
+    name: &str,
+    si: Option<f64>,
+    si_unit: &'static str,
+    lattice: Option<f64>,
+    lattice_unit: &'static str,
+) -> Quantity {
+    q(name, si, si_unit, lattice, lattice_unit)
+}
+
+fn q(
+    name: &str,
+    si: Option<f64>,
+    si_unit: &'static str,
+    lattice: Option<f64>,
+    lattice_unit: &'static str,
+) -> Quantity {
+    Quantity {
+        name: name.to_string(),
+        si,
+        si_unit,
+        lattice,
+        lattice_unit,
+    }
+}
+
+/// The table of derived quantities printed by `quicksand check`.
+pub fn quantities(s: &Scenario, d: &DerivedFluid, g: &Geometry) -> Vec<Quantity> {
+    let u = d.units;
+    let mut v = vec![
+        q("lattice spacing dx", Some(u.dx_m), "m", Some(1.0), "dx"),
+        q("time step dt", Some(u.dt_s), "s", Some(1.0), "dt"),
+        q("relaxation time tau", Some(d.tau), "-", Some(d.tau), "-"),
+    ];
+    if let quicksand_lbm::Collision::Trt { magic } = s.fluid.collision {
+        let tau_minus = 0.5 + magic / (d.tau - 0.5);
+        v.push(q(
+            "TRT antisymmetric relaxation tau-",
+            Some(tau_minus),
+            "-",
+            Some(tau_minus),
+            "-",
+        ));
+    }
+    v.extend([
+        q(
+            "kinematic viscosity nu",
+            Some(s.fluid.kinematic_viscosity_m2_s),
+            "m^2/s",
+            Some(d.viscosity_lu),
+            "dx^2/dt",
+        ),
+        q(
+            "lattice speed C = dx/dt",
+            Some(d.lattice_speed_m_s),
+            "m/s",
+            Some(1.0),
+            "dx/dt",
+        ),
+        q(
+            "sound speed c_s = C/sqrt(3)",
+            Some(d.sound_speed_m_s),
+            "m/s",
+            Some(1.0 / 3f64.sqrt()),
+            "dx/dt",
+        ),
+        q(
+            "fluid bulk modulus K_f = rho c_s^2",
+            Some(d.bulk_modulus_pa),
+            "Pa",
+            Some(1.0 / 3.0),
+            "rho dx^2/dt^2",
+        ),
+        q(
+            "max velocity u_max",
+            Some(s.fluid.max_velocity_m_s),
+            "m/s",
+            Some(d.max_velocity_lu),
+            "dx/dt",
+        ),
+        q(
+            "Mach number u_max / c_s",
+            Some(d.mach),
+            "-",
+            Some(d.mach),
+            "-",
+        ),
+    ]);
+    let f = s.fluid.body_force_n_m3;
+    let fmag = f.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if fmag > 0.0 {
+        v.push(q(
+            "body force density |f|",
+            Some(fmag),
+            "N/m^3",
+            Some(u.force_density_lu(fmag)),
+            "rho dx/dt^2",
+        ));
+    }
+    let names = ["x", "y", "z"];
+    for (a, n) in s.domain.cells.iter().enumerate() {
+        v.push(q(
+            &format!("box length along {}", names[a]),
+            Some(*n as f64 * u.dx_m),
+            "m",
+            Some(*n as f64),
+            "dx",
+        ));
+    }
+    if let Some(c) = g.cells_total {
+        v.push(q("cells", None, "", Some(c as f64), "cells"));
+        if let Some(fl) = g.fluid_cells {
+            v.push(q("fluid cells", None, "", Some(fl as f64), "cells"));
+            v.push(q(
+                "solid fraction",
+                Some(1.0 - fl as f64 / c as f64),
+                "-",
+                None,
+                "",
+            ));
+        }
+    }
+    if let Some(sc) = g.smallest_sphere_cells {
+        v.push(q(
+            "cells per smallest sphere diameter",
+            Some(sc * u.dx_m),
+            "m",
+            Some(sc),
+            "dx",
+        ));
+    }
+    if let (Some(l), Some(t)) = (g.viscous_length_m, g.viscous_time_s) {
+        v.push(q(
+            "Reynolds number u_max L / nu",
+            Some(s.fluid.max_velocity_m_s * l / s.fluid.kinematic_viscosity_m2_s),
+            "-",
+            None,
+            "",
+        ));
+        v.push(q(
+            "viscous time L^2 / nu",
+            Some(t),
+            "s",
+            Some(t / u.dt_s),
+            "dt",
+        ));
+    }
+    v.push(q(
+        "simulated time",
+        Some(g.simulated_s),
+        "s",
+        Some(s.run.steps as f64),
+        "dt",
+    ));
+    v
+}
+
+/// How to obtain the lattice throughput for the wall-time estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThroughputChoice {
+    /// The cached benchmark if present, else a calibration run of about one second.
+    CachedOrCalibrate,
+    /// The cached benchmark only (no estimate without it).
+    CachedOnly,
+    /// No throughput, no wall-time estimate.
+    Skip,
+}
+
+/// A measured lattice throughput, with what the wall-time model needs.
+///
+/// The model of one step is `step_overhead_s + bulk_cells / (mlups 1e6) + boundary_cells /
+/// (boundary_mlups 1e6)`: cells in the first layer of a non-periodic face take the kernel's
+/// general per-link path, and every step has a fixed cost (thread dispatch) that dominates
+/// lattices of a few thousand cells.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Throughput {
+    /// Million lattice-cell updates per second in the bulk (periodic box).
+    pub mlups: f64,
+    /// Million cell updates per second of cells next to a non-periodic face.
+    pub boundary_mlups: f64,
+    /// Fixed cost of a step (s).
+    pub step_overhead_s: f64,
+    /// Threads it was measured with.
+    pub threads: usize,
+    /// Where it comes from.
+    pub source: String,
+}
+
+/// Bulk over boundary-cell throughput assumed with a cached benchmark (which measures the bulk
+/// only): 25, measured on this project's machine (a 32^3 box walled on all faces ran at 47
+/// MLUPS, its periodic twin at 255).
+pub const DEFAULT_BOUNDARY_SLOWDOWN: f64 = 25.0;
+/// Fixed cost of a step assumed with a cached benchmark: 6 us, measured on this project's
+/// machine (a 4^3 periodic box, 2 threads).
+pub const DEFAULT_STEP_OVERHEAD_S: f64 = 6e-6;
+
+/// Extra work per grain surface cell (4 pi r^2 / dx^2) and fluid step, in bulk cell updates:
+/// 12.4, measured on the default main job (docs/performance.md: with 425 grains of radius 3 dx,
+/// 48,000 surface cells, its fluid and coupling parts took 114 s more than the fluid alone is
+/// estimated at). It covers the kernel's per-link path at grain surfaces and the coupling
+/// (mapping, covering, plan updates, loads); it predicts `scenarios/strong.toml` within 2 %.
+pub const GRAIN_SURFACE_CELL_COST: f64 = 12.4;
+/// Work of one grain over one DEM sub-step, in bulk cell updates: 44, measured on the default
+/// main job (5.9 M grain-steps/s against 259 MLUPS in the bulk, docs/performance.md).
+pub const DEM_GRAIN_STEP_COST: f64 = 44.0;
+/// Work of one grain over one DEM step of a deposition (no fluid loads to gather, no lattice
+/// to map), in bulk cell updates: 21, measured on the default deposit (9.6 M grain-steps in
+/// 0.8 s against 259 MLUPS in the bulk).
+pub const DEPOSITION_GRAIN_STEP_COST: f64 = 21.0;
+/// Settling time of a deposit over the free-fall time of its generation cloud: about 10
+/// (the default deposit settles in 0.060 s, 9.4 free-fall times). A rough guide: the criteria
+/// end the settling, capped at `max_time_s`.
+pub const SETTLING_OVER_FREE_FALL: f64 = 10.0;
+
+/// The grains of a run, for its wall-time estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GrainLoad {
+    /// Grains, fixed ones included.
+    pub grains: f64,
+    /// Sum over the grains of 4 pi r^2 / dx^2 (cells).
+    pub surface_cells: f64,
+    /// DEM sub-steps per coupled step (two fluid steps).
+    pub sub_steps: f64,
+    /// DEM grain-steps of the deposition (`[deposit]`), estimated.
+    pub deposition_grain_steps: Option<f64>,
+}
+
+/// Expected wall time by part (s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WallParts {
+    /// The lattice as if it held no grains.
+    pub fluid_s: f64,
+    /// The grains' surfaces: the kernel's link path and the coupling.
+    pub grain_surfaces_s: f64,
+    /// The DEM sub-steps of the coupled steps.
+    pub dem_s: f64,
+    /// The deposition.
+    pub deposition_s: f64,
+}
+
+/// The cost of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cost {
+    /// Fluid time steps (0 for a deposition-only run).
+    pub steps: u64,
+    /// DEM grain-steps (grains x sub-steps) of the coupled steps and of the deposition.
+    pub grain_steps: f64,
+    /// Expected wall time by part, with a throughput.
+    pub wall_parts: Option<WallParts>,
+    /// Lattice-cell updates, cells * steps.
+    pub cell_updates: f64,
+    /// Cells in the first layer of a non-periodic face (the kernel's slower general path).
+    pub boundary_cells: u64,
+    /// Peak memory (bytes).
+    pub memory_bytes: Option<u64>,
+    /// VTK field files written.
+    pub vtk_files: u64,
+    /// Output written to disk, mostly VTK (bytes).
+    pub output_bytes: Option<u64>,
+    /// The throughput the wall time is estimated from.
+    pub throughput: Option<Throughput>,
+    /// Expected wall time of the stepping (s).
+    pub wall_s: Option<f64>,
+    /// Caveats of the estimate.
+    pub notes: Vec<String>,
+}
+
+/// Cells in the first layer of a non-periodic face.
+pub fn boundary_cells(s: &Scenario) -> u64 {
+    let d = &s.domain;
+    let walled = [
+        !matches!(d.x_min, FaceSpec::Periodic),
+        !matches!(d.y_min, FaceSpec::Periodic),
+        !matches!(d.z_min, FaceSpec::Periodic),
+    ];
+    let n = d.cells.map(|c| c as u64);
+    let total = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
+    let inner: u64 = (0..3)
+        .map(|a| n[a].saturating_sub(if walled[a] { 2 } else { 0 }))
+        .product();
+    total - inner.min(total)
+}
+
+/// Estimates the cost of `s`.
+pub fn estimate_cost(
+    s: &Scenario,
+    g: &Geometry,
+    choice: ThroughputChoice,
+    load: Option<&GrainLoad>,
+) -> Cost {
+    let deposition_only = s.run.deposition_only() && s.deposit.is_some();
+    let steps = if deposition_only { 0 } else { s.run.steps };
+    let cells = g.cells_total.unwrap_or(0);
+    let vtk_every = s.run.vtk_every_steps;
+    // Every vtk_every steps, plus the final state when it falls between; 0: final state only.
+    let vtk_files = match (deposition_only, steps.checked_div(vtk_every)) {
+        (true, _) => 0,
+        (false, Some(k)) => k + u64::from(steps % vtk_every != 0),
+        (false, None) => 1,
+    };
+    let csv_rows = steps / s.run.csv_every_steps + 2;
+    let output_bytes = match deposition_only {
+        // deposit.csv (~150 B a grain) and deposit.vtu (~250 B).
+        true => Some(load.map_or(0.0, |l| l.grains * 400.0) as u64),
+        false => cells
+            .checked_mul(VTK_FILE_BYTES_PER_CELL)
+            .and_then(|b| b.checked_mul(vtk_files))
+            .map(|b| b + csv_rows * 200),
+    };
+    let mut notes = Vec::new();
+    let throughput = match choice {
+        ThroughputChoice::Skip => None,
+        ThroughputChoice::CachedOnly => cached_throughput(&mut notes),
+        ThroughputChoice::CachedOrCalibrate => {
+            cached_throughput(&mut notes).or_else(|| calibrate(s, &mut notes))
+        }
+    };
+    let cell_updates = cells as f64 * steps as f64;
+    let boundary = boundary_cells(s).min(cells);
+    let coupled_grain_steps = load.map_or(0.0, |l| l.grains * l.sub_steps * steps as f64 / 2.0);
+    let deposition_grain_steps = load.and_then(|l| l.deposition_grain_steps).unwrap_or(0.0);
+    let wall_parts = throughput.as_ref().map(|t| {
+        let guard = 1.0 + 1.0 / s.run.guard_every_steps as f64;
+        let step = t.step_overhead_s
+            + (cells - boundary) as f64 / (t.mlups * 1e6)
+            + boundary as f64 / (t.boundary_mlups * 1e6);
+        let bulk_cell_s = 1.0 / (t.mlups * 1e6);
+        WallParts {
+            fluid_s: step * steps as f64 * guard,
+            grain_surfaces_s: load.map_or(0.0, |l| l.surface_cells)
+                * steps as f64
+                * GRAIN_SURFACE_CELL_COST
+                * bulk_cell_s,
+            dem_s: coupled_grain_steps * DEM_GRAIN_STEP_COST * bulk_cell_s,
+            deposition_s: deposition_grain_steps * DEPOSITION_GRAIN_STEP_COST * bulk_cell_s,
+        }
+    });
+    let wall_s = wall_parts.map(|w| w.fluid_s + w.grain_surfaces_s + w.dem_s + w.deposition_s);
+    if let Some(t) = &throughput {
+        let now = rayon::current_num_threads();
+        if t.threads != now {
+            notes.push(format!(
+                "throughput measured with {} threads, this run would use {now}",
+                t.threads
+            ));
+        }
+        notes.push(
+            "within a factor of about 2 on the examples: obstacles and VTK writes are not \
+             modelled"
+                .into(),
+        );
+        if load.is_some() {
+            notes.push(
+                "grains from costs per surface cell and per DEM step measured on the default \
+                 main job (docs/performance.md); grains that move little cost less"
+                    .into(),
+            );
+        }
+        if deposition_grain_steps > 0.0 {
+            notes.push(format!(
+                "deposition estimated at {SETTLING_OVER_FREE_FALL} free-fall times of the \
+                 grain cloud; it ends when the settling criteria hold"
+            ));
+        }
+    }
+    Cost {
+        steps,
+        grain_steps: coupled_grain_steps + deposition_grain_steps,
+        wall_parts,
+        cell_updates,
+        boundary_cells: boundary,
+        // A deposition-only run allocates no lattice; its grains take a few hundred bytes each.
+        memory_bytes: if deposition_only {
+            None
+        } else {
+            g.memory_bytes
+        },
+        vtk_files,
+        output_bytes,
+        throughput,
+        wall_s,
+        notes,
+    }
+}
+
+fn cached_throughput(notes: &mut Vec<String>) -> Option<Throughput> {
+    let path = bench_cache_path()?;
+    let text = std::fs::read_to_string(&path).ok()?;
+    let v: serde_json::Value = match serde_json::from_str(&text) {
+        Ok(v) => v,
+        Err(e) => {
+            notes.push(format!("ignored {}: not JSON ({e})", path.display()));
+            return None;
+        }
+    };
+    let ok = v["kind"] == "lbm" && v["lattice"] == "D3Q15" && v["precision"] == "f64";
+    let mlups = v["mlups"].as_f64().filter(|m| m.is_finite() && *m > 0.0);
+    match (ok, mlups) {
+        (true, Some(mlups)) => Some(Throughput {
+            mlups,
+            boundary_mlups: mlups / DEFAULT_BOUNDARY_SLOWDOWN,
+            step_overhead_s: DEFAULT_STEP_OVERHEAD_S,
+            threads: v["threads"].as_u64().unwrap_or(0) as usize,
+            source: format!("cached `quicksand bench lbm` result {}", path.display()),
+        }),
+        _ => {
+            notes.push(format!(
+                "ignored {}: not a `quicksand bench lbm --json` result for D3Q15 f64",
+                path.display()
+            ));
+            None
+        }
+    }
+}
+
+/// Seconds per step of `lat`, over `steps` steps after two untimed ones.
+fn seconds_per_step(lat: &mut quicksand_lbm::LatticeD3Q15, steps: usize) -> f64 {
+    lat.step();
+    lat.step();
+    let t = Instant::now();
+    for _ in 0..steps {
+        lat.step();
+    }
+    t.elapsed().as_secs_f64() / steps as f64
+}
+
+/// About one second of the production kernel: the bulk rate on a [`CALIBRATION_N`]^3 periodic
+/// box, the fixed cost of a step on a 4^3 box, and the rate of boundary cells on a 32^3 box
+/// walled on every face.
+fn calibrate(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
+    use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
+    let start = Instant::now();
+    let build = |n: usize, face: FaceBoundary| {
+        LatticeD3Q15::new(&LatticeConfig {
+            dims: Dims {
+                nx: n,
+                ny: n,
+                nz: n,
+            },
+            faces: [face; 6],
+            collision: s.fluid.collision,
+            tau: 0.8,
+        })
+    };
+    let run = || -> Result<(f64, f64, f64), quicksand_lbm::LbmError> {
+        let mut tiny = build(4, FaceBoundary::Periodic)?;
+        let overhead = seconds_per_step(&mut tiny, 200);
+        let n = CALIBRATION_N;
+        let mut bulk = build(n, FaceBoundary::Periodic)?;
+        let probe = seconds_per_step(&mut bulk, 2);
+        let steps = ((0.45 * CALIBRATION_S / probe) as usize).clamp(2, 100_000);
+        let bulk_step = seconds_per_step(&mut bulk, steps);
+        let bulk_rate = (n * n * n) as f64 / (bulk_step - overhead).max(1e-9);
+        let m = 32usize;
+        let mut walled = build(m, FaceBoundary::NoSlip)?;
+        let probe = seconds_per_step(&mut walled, 2);
+        let steps = ((0.35 * CALIBRATION_S / probe) as usize).clamp(2, 100_000);
+        let walled_step = seconds_per_step(&mut walled, steps);
+        let inner = ((m - 2) * (m - 2) * (m - 2)) as f64;
+        let boundary = (m * m * m) as f64 - inner;
+        let left = (walled_step - overhead - inner / bulk_rate).max(1e-9);
+        Ok((overhead, bulk_rate, (boundary / left).min(bulk_rate)))
+    };
+    match run() {
+        Ok((overhead, bulk, boundary)) => Some(Throughput {
+            mlups: bulk / 1e6,
+            boundary_mlups: boundary / 1e6,
+            step_overhead_s: overhead,
+            threads: rayon::current_num_threads(),
+            source: format!(
+                "calibrated here in {:.1} s; boundary cells {:.1} MLUPS, {:.1} us per step \
+                 (cache a longer measurement with `quicksand bench lbm --save`)",
+                start.elapsed().as_secs_f64(),
+                boundary / 1e6,
+                overhead * 1e6
+            ),
+        }),
+        Err(e) => {
+            notes.push(format!("calibration failed: {e}"));
+            None
+        }
+    }
+}
+
+/// This machine's physical memory (bytes) from `/proc/meminfo`, where there is one.
+pub fn physical_memory_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Bytes in binary units, e.g. `1.5 GiB`.
+pub fn bytes_text(b: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b as f64;
+    let mut k = 0;
+    while v >= 1024.0 && k + 1 < UNITS.len() {
+        v /= 1024.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{b} B")
+    } else {
+        format!("{v:.1} {}", UNITS[k])
+    }
+}
+
+/// Seconds as `12 s`, `3.4 min`, `5.6 h` or `2.1 d`.
+pub fn duration_text(s: f64) -> String {
+    if s < 1.0 {
+        format!("{s:.2} s")
+    } else if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else if s < 172_800.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else {
+        format!("{:.1} d", s / 86_400.0)
+    }
+}
