@@ -22,8 +22,24 @@ pub enum OutputError {
     Plot {
         /// The file, or the output folder when no plot could be started.
         path: PathBuf,
-        /// What went wrong (the plotting library's errors carry no source to keep).
+        /// What is missing.
         message: String,
+    },
+    /// A plot could not be drawn.
+    #[error("cannot draw plot {}: {source}", .path.display())]
+    Draw {
+        /// The file.
+        path: PathBuf,
+        /// The plotting library's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A plot could not be encoded as PNG.
+    #[error("cannot draw plot {}: {source}", .path.display())]
+    Png {
+        /// The file.
+        path: PathBuf,
+        /// The encoder's error.
+        source: png::EncodingError,
     },
     /// A VTK file could not be encoded.
     #[error("cannot encode VTK file {path}: {source}")]

@@ -87,7 +87,8 @@ fn shown_layers(n: usize) -> Vec<usize> {
 ///   records).
 ///
 /// Fails with [`OutputError::Plot`] when the recorder has no records or no layers, and with
-/// [`OutputError::File`] when a file cannot be written.
+/// [`OutputError::File`] when a file cannot be written ([`OutputError::Draw`] and
+/// [`OutputError::Png`] when drawing or encoding fails).
 pub fn write_shaking_plots(
     recorder: &LayerRecorder,
     profile_times_s: &[f64],
@@ -242,12 +243,13 @@ impl DepthUnit {
     }
 }
 
-/// A drawing failure, as text.
-struct DrawError(String);
+/// A drawing failure: the plotting library's error, kept as the source of
+/// [`OutputError::Draw`].
+struct DrawError(Box<dyn std::error::Error + Send + Sync>);
 
-impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
+impl<E: std::error::Error + Send + Sync + 'static> From<DrawingAreaErrorKind<E>> for DrawError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
-        Self(e.to_string())
+        Self(Box::new(e))
     }
 }
 
@@ -490,20 +492,26 @@ fn render(
             .map_err(DrawError::from)
             .and_then(|()| draw(&root))
             .and_then(|()| root.present().map_err(DrawError::from));
-        result.map_err(|e| plot_err(e.0))?;
+        result.map_err(|e| OutputError::Draw {
+            path: path.to_path_buf(),
+            source: e.0,
+        })?;
     }
-    let png = encode_png(&rgb, width, height).map_err(plot_err)?;
+    let png = encode_png(&rgb, width, height).map_err(|source| OutputError::Png {
+        path: path.to_path_buf(),
+        source,
+    })?;
     write_atomic(path, &png)
 }
 
-fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String> {
+fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
-    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
-    writer.finish().map_err(|e| e.to_string())?;
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
     Ok(out)
 }
 
