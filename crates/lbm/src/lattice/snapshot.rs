@@ -7,8 +7,16 @@
 //! out, restoring copies it back, refills the ghost cells of the periodic x seam from it (after
 //! an even step they hold copies the odd step reads) and rebuilds the kernel plan (a pure
 //! function of flags, owners and faces).
+//!
+//! The [`Snapshot`] impls below are the checkpoint encoding of the lattice state and its parts
+//! (`docs/checkpoints.md`, "Lattice"); a new field is encoded here, in the order of the
+//! struct.
 
-use crate::body::{BodyMotion, NO_BODY};
+use std::io::{self, Read, Write};
+
+use quicksand_codec::{DecodeError, Decoder, Encoder, Snapshot};
+
+use crate::body::{BodyLoad, BodyMotion, NO_BODY};
 use crate::boundary::{Dims, FaceBoundary};
 use crate::kernel::plan::Plan;
 use crate::{Collision, Lattice, LbmError, Real, Relaxation, Stencil};
@@ -260,5 +268,300 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         self.dirty_rows = dirty;
         self.plan = plan;
         Ok(())
+    }
+}
+
+impl Snapshot for Dims {
+    const MIN_BYTES: u64 = 24;
+
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        e.usize(self.nx)?;
+        e.usize(self.ny)?;
+        e.usize(self.nz)
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(Dims {
+            nx: d.usize("nx")?,
+            ny: d.usize("ny")?,
+            nz: d.usize("nz")?,
+        })
+    }
+}
+
+/// A tag byte (0 periodic, 1 no-slip, 2 moving wall, 3 pressure) and the face's parameters.
+impl Snapshot for FaceBoundary {
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        match self {
+            FaceBoundary::Periodic => e.u8(0),
+            FaceBoundary::NoSlip => e.u8(1),
+            FaceBoundary::MovingWall { velocity_lu } => {
+                e.u8(2)?;
+                e.f64_array(velocity_lu)
+            }
+            FaceBoundary::Pressure { density_lu } => {
+                e.u8(3)?;
+                e.f64(*density_lu)
+            }
+        }
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(match d.u8()? {
+            0 => FaceBoundary::Periodic,
+            1 => FaceBoundary::NoSlip,
+            2 => FaceBoundary::MovingWall {
+                velocity_lu: d.f64_array()?,
+            },
+            3 => FaceBoundary::Pressure {
+                density_lu: d.f64()?,
+            },
+            t => return Err(d.corrupt(format!("unknown face boundary {t}"))),
+        })
+    }
+}
+
+/// A tag byte (0 BGK, 1 TRT) and, for TRT, the magic parameter.
+impl Snapshot for Collision {
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        match self {
+            Collision::Bgk => e.u8(0),
+            Collision::Trt { magic } => {
+                e.u8(1)?;
+                e.f64(*magic)
+            }
+        }
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        match d.u8()? {
+            0 => Ok(Collision::Bgk),
+            1 => Ok(Collision::Trt { magic: d.f64()? }),
+            t => Err(d.corrupt(format!("unknown collision operator {t}"))),
+        }
+    }
+}
+
+impl Snapshot for Relaxation {
+    const MIN_BYTES: u64 = 16;
+
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        e.f64(self.omega_plus)?;
+        e.f64(self.omega_minus)
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(Relaxation {
+            omega_plus: d.f64()?,
+            omega_minus: d.f64()?,
+        })
+    }
+}
+
+/// Centre, velocity and angular velocity: 9 f64.
+impl Snapshot for BodyMotion {
+    const MIN_BYTES: u64 = 72;
+
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        e.f64_array(&self.centre_lu)?;
+        e.f64_array(&self.velocity_lu)?;
+        e.f64_array(&self.omega_lu)
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(BodyMotion {
+            centre_lu: d.f64_array()?,
+            velocity_lu: d.f64_array()?,
+            omega_lu: d.f64_array()?,
+        })
+    }
+}
+
+/// Force and torque: 6 f64.
+impl Snapshot for BodyLoad {
+    const MIN_BYTES: u64 = 48;
+
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        e.f64_array(&self.force_lu)?;
+        e.f64_array(&self.torque_lu)
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(BodyLoad {
+            force_lu: d.f64_array()?,
+            torque_lu: d.f64_array()?,
+        })
+    }
+}
+
+/// The double-precision lattice state (the only precision checkpoints hold). The decoder
+/// checks only what it needs to read safely; [`Lattice::restore`] checks that the state fits.
+impl Snapshot for LatticeSnapshot<f64> {
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        self.dims.encode(e)?;
+        e.usize(self.q)?;
+        for f in &self.faces {
+            f.encode(e)?;
+        }
+        self.collision.encode(e)?;
+        self.relaxation.encode(e)?;
+        e.f64_array(&self.body_force_lu)?;
+        e.u64(self.steps)?;
+        e.bool(self.swapped)?;
+        e.f64s(&self.populations)?;
+        e.byte_vec(&self.flags)?;
+        e.u32s(&self.owners)?;
+        e.items(&self.body_motion)?;
+        e.len(self.exchange_bodies.len())?;
+        for b in &self.exchange_bodies {
+            e.u32s(b)?;
+        }
+        e.len(self.exchange.len())?;
+        for row in &self.exchange {
+            e.len(row.len())?;
+            for s in row {
+                e.f64_array(s)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        let dims = Dims::decode(d)?;
+        let q = d.usize("q")?;
+        let mut faces = [FaceBoundary::Periodic; 6];
+        for f in &mut faces {
+            *f = FaceBoundary::decode(d)?;
+        }
+        Ok(LatticeSnapshot {
+            dims,
+            q,
+            faces,
+            collision: Collision::decode(d)?,
+            relaxation: Relaxation::decode(d)?,
+            body_force_lu: d.f64_array()?,
+            steps: d.u64()?,
+            swapped: d.bool()?,
+            populations: d.f64s("populations")?,
+            flags: d.byte_vec("flags")?,
+            owners: d.u32s("owners")?,
+            body_motion: d.items("body motion")?,
+            exchange_bodies: d.vec(8, "row bodies", |d| d.u32s("row bodies"))?,
+            exchange: d.vec(8, "row momentum sums", |d| {
+                d.vec(56, "row momentum sums", |d| d.f64_array::<7>())
+            })?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use quicksand_codec::{from_bytes, to_bytes, DecodeError};
+
+    use super::*;
+    use crate::{LatticeConfig, LatticeD3Q15};
+
+    /// A stepped lattice with walls, an obstacle, a moving body and a body force.
+    fn snapshot() -> LatticeSnapshot<f64> {
+        let mut lat = LatticeD3Q15::new(&LatticeConfig {
+            dims: Dims {
+                nx: 5,
+                ny: 4,
+                nz: 3,
+            },
+            faces: [
+                FaceBoundary::Periodic,
+                FaceBoundary::Periodic,
+                FaceBoundary::NoSlip,
+                FaceBoundary::MovingWall {
+                    velocity_lu: [0.01, 0.0, -0.002],
+                },
+                FaceBoundary::Pressure { density_lu: 1.001 },
+                FaceBoundary::Pressure { density_lu: 0.999 },
+            ],
+            collision: Collision::default(),
+            tau: 0.8,
+        })
+        .unwrap();
+        lat.set_solid(2, 1, 1, true).unwrap();
+        lat.set_body_force([1e-5, 0.0, 0.0]);
+        for _ in 0..3 {
+            lat.step();
+        }
+        let mut s = lat.snapshot();
+        s.body_motion = vec![BodyMotion {
+            centre_lu: [1.5, 2.0, 1.0],
+            velocity_lu: [0.01, 0.0, 0.0],
+            omega_lu: [0.0, 0.0, 1e-3],
+        }];
+        s.owners[lat.dims().cells() / 2] = 0;
+        s.exchange_bodies[1] = vec![0, 0];
+        s.exchange[1] = vec![[0.25; 7], [-1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]];
+        s
+    }
+
+    fn round_trip<T: Snapshot + PartialEq + std::fmt::Debug>(v: &T) -> Vec<u8> {
+        let bytes = to_bytes(v);
+        assert!(bytes.len() as u64 >= T::MIN_BYTES);
+        assert_eq!(&from_bytes::<T>(&bytes).unwrap(), v);
+        bytes
+    }
+
+    #[test]
+    fn every_part_round_trips_bit_for_bit() {
+        let s = snapshot();
+        let bytes = round_trip(&s);
+        assert_eq!(round_trip(&s.dims).len(), 24);
+        for f in [
+            FaceBoundary::Periodic,
+            FaceBoundary::NoSlip,
+            FaceBoundary::MovingWall {
+                velocity_lu: [1.0, -0.0, f64::MIN_POSITIVE],
+            },
+            FaceBoundary::Pressure { density_lu: 0.5 },
+        ] {
+            round_trip(&f);
+        }
+        for c in [Collision::Bgk, Collision::Trt { magic: 0.25 }] {
+            round_trip(&c);
+        }
+        assert_eq!(round_trip(&s.relaxation).len(), 16);
+        assert_eq!(round_trip(&s.body_motion[0]).len(), 72);
+        let load = BodyLoad {
+            force_lu: [1.0, 2.0, 3.0],
+            torque_lu: [-4.0, 5.0, -6.0],
+        };
+        assert_eq!(round_trip(&load).len(), 48);
+        // The populations are the bulk of it.
+        assert!(bytes.len() > 8 * s.populations.len());
+        let mut swapped = s.clone();
+        swapped.swapped = !s.swapped;
+        swapped.collision = Collision::Bgk;
+        round_trip(&swapped);
+    }
+
+    #[test]
+    fn cut_or_damaged_input_is_a_typed_error() {
+        let bytes = to_bytes(&snapshot());
+        for cut in [0, 1, 23, 31, 40, bytes.len() / 2, bytes.len() - 1] {
+            let e = from_bytes::<LatticeSnapshot<f64>>(&bytes[..cut]).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    DecodeError::Truncated { .. } | DecodeError::Corrupt { .. }
+                ),
+                "cut {cut}: {e}"
+            );
+        }
+        let e = from_bytes::<LatticeSnapshot<f64>>(&bytes[..31]).unwrap_err();
+        assert!(
+            matches!(e, DecodeError::Truncated { offset: 24, .. }),
+            "{e}"
+        );
+        // The first face's tag follows the four u64 of the extent and q.
+        let mut bad = bytes.clone();
+        bad[32] = 9;
+        let e = from_bytes::<LatticeSnapshot<f64>>(&bad).unwrap_err();
+        assert!(e.to_string().contains("unknown face boundary 9"), "{e}");
     }
 }

@@ -1,5 +1,9 @@
-//! Exact snapshot of a fluid-only model.
+//! Exact snapshot of a fluid-only model, and its checkpoint encoding (the lattice, then the
+//! initial mass; `docs/checkpoints.md`).
 
+use std::io::{self, Read, Write};
+
+use quicksand_codec::{DecodeError, Decoder, Encoder, Snapshot};
 use quicksand_lbm::LatticeSnapshot;
 
 use super::{FluidModel, SimError};
@@ -29,5 +33,20 @@ impl FluidModel {
         self.lattice.restore(&snap.lattice)?;
         self.initial_mass = snap.initial_mass;
         Ok(())
+    }
+}
+
+/// The lattice, then the initial mass (f64).
+impl Snapshot for FluidSnapshot {
+    fn encode<W: Write>(&self, e: &mut Encoder<W>) -> io::Result<()> {
+        self.lattice.encode(e)?;
+        e.f64(self.initial_mass)
+    }
+
+    fn decode<R: Read>(d: &mut Decoder<R>) -> Result<Self, DecodeError> {
+        Ok(FluidSnapshot {
+            lattice: LatticeSnapshot::decode(d)?,
+            initial_mass: d.f64()?,
+        })
     }
 }
