@@ -146,12 +146,14 @@ pub enum CheckpointError {
         expected: &'static str,
     },
     /// The state does not fit the model built from the scenario.
-    #[error("{path}: the saved state does not fit the model: {reason}")]
+    #[error("{path}: the saved state does not fit the model: {context}{source}")]
     Mismatch {
         /// The file.
         path: PathBuf,
+        /// Which part of the state, as a prefix of the message ("" for the whole model).
+        context: &'static str,
         /// The model's reason.
-        reason: String,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 

@@ -196,7 +196,8 @@ pub fn run_coupled_with(
             .restore(&snap)
             .map_err(|e| CheckpointError::Mismatch {
                 path: latest.path.clone(),
-                reason: e.to_string(),
+                context: "",
+                source: Box::new(e),
             })?;
         tracing::info!(
             "resuming from {} at step {}",

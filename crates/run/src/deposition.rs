@@ -81,7 +81,8 @@ pub fn prepare_deposit(
             .restore(snap)
             .map_err(|e| CheckpointError::Mismatch {
                 path: path.into(),
-                reason: e.to_string(),
+                context: "",
+                source: Box::new(e),
             })?;
         tracing::info!(
             "resuming the deposition from {} at {:.4e} s settled",

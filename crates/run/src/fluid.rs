@@ -170,7 +170,8 @@ fn resume_fluid(
         .restore(&snap)
         .map_err(|e| CheckpointError::Mismatch {
             path: latest.path.clone(),
-            reason: e.to_string(),
+            context: "",
+            source: Box::new(e),
         })?;
     tracing::info!(
         "resuming from {} at step {}",

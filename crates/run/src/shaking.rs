@@ -243,7 +243,8 @@ impl ShakingRun {
             .map_err(
                 |e| quicksand_output::checkpoint::CheckpointError::Mismatch {
                     path: path.to_path_buf(),
-                    reason: format!("shaking measurements: {e}"),
+                    context: "shaking measurements: ",
+                    source: e,
                 },
             )?;
         self.job.set_recorder(recorder);
