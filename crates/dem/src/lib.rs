@@ -39,6 +39,7 @@
 
 pub mod bench;
 pub mod boundary;
+pub mod contact;
 pub mod error;
 pub mod material;
 pub mod measure;
@@ -52,10 +53,9 @@ pub use glam;
 pub use glam::DVec3;
 
 pub use boundary::{Wall, WallMotion};
+pub use contact::{ContactLaw, DampingModel, NormalModel, RollingModel, TangentialModel};
 pub use error::DemError;
-pub use material::{
-    ContactLaw, DampingModel, Material, NormalModel, RollingModel, TangentialModel,
-};
+pub use material::Material;
 pub use neighbour::{brute_force_pairs, NeighbourList, PeriodicBox};
 pub use particles::{Motion, ParticleSpec, Particles};
 pub use system::{ContactInfo, DemConfig, PairContactLaw, System, SystemSnapshot};

@@ -5,9 +5,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::Wall;
-use crate::material::{
-    ContactLaw, Material, PairLaw, ResolvedNormal, ResolvedRolling, ResolvedTangential,
-};
+use crate::contact::{pair_response, ContactLaw, PairLaw, RollingInput};
+use crate::material::Material;
 use crate::neighbour::{CellGrid, NeighbourList, PeriodicBox};
 use crate::particles::{Motion, ParticleSpec, Particles, PermuteScratch};
 use crate::DemError;
@@ -371,7 +370,7 @@ impl System {
             for b in 0..self.n_mat {
                 let l = &self.laws[a * self.n_mat + b];
                 k_max = k_max.max(l.linear_stiffness_max());
-                hertz |= matches!(l.normal, ResolvedNormal::Hertz { .. });
+                hertz |= l.normal.is_hertz();
             }
         }
         if k_max > 0.0 && m_min.is_finite() {
@@ -1015,6 +1014,7 @@ impl System {
                             + p.radius_m[j] * p.angular_velocity_rad_s[j])
                             .cross(nrm),
                     &mut ht,
+                    None,
                 );
                 f(ContactInfo {
                     i,
@@ -1052,6 +1052,7 @@ impl System {
                     p.mass_kg[i],
                     vw - p.velocity_m_s[i] - (ri * p.angular_velocity_rad_s[i]).cross(nrm),
                     &mut ht,
+                    None,
                 );
                 f(ContactInfo {
                     i,
@@ -1086,18 +1087,8 @@ impl System {
             };
             let law = &self.laws[mi * self.n_mat + mj];
             let d = c.overlap_m;
-            let (en, k_tan) = match law.normal {
-                ResolvedNormal::Linear { k_n } => (0.5 * k_n * d * d, k_n),
-                ResolvedNormal::Hertz { e_star } => (
-                    8.0 / 15.0 * e_star * r_star.sqrt() * d.powf(2.5),
-                    2.0 * e_star * (r_star * d).sqrt(),
-                ),
-            };
-            let kt = match law.tangential {
-                ResolvedTangential::Frictionless => 0.0,
-                ResolvedTangential::Linear { k_t, .. } => k_t,
-                ResolvedTangential::Mindlin { kt_over_kn, .. } => kt_over_kn * k_tan,
-            };
+            let (en, k_tan) = law.normal.energy(d, r_star);
+            let kt = law.tangential.stiffness(k_tan);
             e += en + 0.5 * kt * c.tangential_spring_m.length_squared();
         });
         e
@@ -1278,6 +1269,15 @@ fn process_chunk<const WRAP: bool>(ctx: &KernelCtx, k: usize, s: MutSlices) {
             let m_star = 1.0 / (imi + imj);
             let wj = ctx.omega[j];
             let v_rel = ctx.velocity[j] - vi - (ri * wi + rj * wj).cross(nrm);
+            let rolling = if law.rolling.is_some() {
+                Some(RollingInput {
+                    w_rel: wi - wj,
+                    inv_ir: imi / (1.4 * ri * ri) + imj / (1.4 * rj * rj),
+                    moment_n_m: &mut roll[he],
+                })
+            } else {
+                None
+            };
             let out = pair_response(
                 law,
                 ctx.dt,
@@ -1287,23 +1287,12 @@ fn process_chunk<const WRAP: bool>(ctx: &KernelCtx, k: usize, s: MutSlices) {
                 m_star,
                 v_rel,
                 &mut tang[he],
+                rolling,
             );
             let tn = nrm.cross(out.tangential_i);
             let mut ti_c = ri * tn;
             let mut tj_c = rj * tn;
-            if let Some(rl) = &law.rolling {
-                let inv_ir = imi / (1.4 * ri * ri) + imj / (1.4 * rj * rj);
-                let m = rolling_response(
-                    rl,
-                    ctx.dt,
-                    nrm,
-                    out.k_tangent,
-                    r_star,
-                    out.normal_force,
-                    wi - wj,
-                    inv_ir,
-                    &mut roll[he],
-                );
+            if let Some(m) = out.rolling_moment_i {
                 ti_c += m;
                 tj_c -= m;
             }
@@ -1319,146 +1308,6 @@ fn process_chunk<const WRAP: bool>(ctx: &KernelCtx, k: usize, s: MutSlices) {
         }
         force[i - base] += fi;
         torque[i - base] += ti;
-    }
-}
-
-/// Result of one contact evaluation.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct PairOutput {
-    /// Total contact force on `i` (N).
-    pub force_i: DVec3,
-    /// Tangential part of it (N).
-    pub tangential_i: DVec3,
-    /// Normal force magnitude (N), >= 0 unless the law allows tension.
-    pub normal_force: f64,
-    /// Tangent normal stiffness dF_n/d(delta) (N/m).
-    pub k_tangent: f64,
-}
-
-/// One contact. Normal: elastic force plus dashpot, clamped at zero when the law forbids
-/// tension. Tangential: Cundall-Strack spring whose history is the tangential displacement xi
-/// (m): rotated into the current tangent plane keeping its length, incremented by v_t dt, with
-/// elastic force k_t xi on `i` (k_t the current stiffness: the total-displacement form of
-/// LAMMPS/LIGGGHTS). When k_t |xi| exceeds mu F_n the contact slides: xi is truncated to the
-/// Coulomb limit and the tangential dashpot is inactive (as in Yade's Mindlin law), so a sliding
-/// contact transmits exactly mu F_n; otherwise the dashpot c_t v_t is added (the sum again
-/// capped at mu F_n). `n` points from `i` to its partner, `v_rel` is the velocity of the
-/// partner's contact point relative to `i`'s.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn pair_response(
-    law: &PairLaw,
-    dt: f64,
-    n: DVec3,
-    overlap: f64,
-    r_star: f64,
-    m_star: f64,
-    v_rel: DVec3,
-    spring_m: &mut DVec3,
-) -> PairOutput {
-    let (f_el, k_tan) = match law.normal {
-        ResolvedNormal::Linear { k_n } => (k_n * overlap, k_n),
-        ResolvedNormal::Hertz { e_star } => {
-            let k = 2.0 * e_star * (r_star * overlap).sqrt();
-            (2.0 / 3.0 * k * overlap, k)
-        }
-    };
-    let vn = v_rel.dot(n);
-    let zeta = law.damping_ratio;
-    let sqrt_mk = if zeta > 0.0 {
-        (m_star * k_tan).sqrt()
-    } else {
-        0.0
-    };
-    let mut f_n = f_el - 2.0 * zeta * sqrt_mk * vn;
-    if law.no_tension && f_n < 0.0 {
-        f_n = 0.0;
-    }
-    let (k_t, mu, kt_ratio) = match law.tangential {
-        ResolvedTangential::Frictionless => {
-            return PairOutput {
-                force_i: -f_n * n,
-                tangential_i: DVec3::ZERO,
-                normal_force: f_n,
-                k_tangent: k_tan,
-            };
-        }
-        ResolvedTangential::Linear {
-            k_t,
-            mu,
-            kt_over_kn_sqrt,
-        } => (k_t, mu, kt_over_kn_sqrt),
-        ResolvedTangential::Mindlin {
-            kt_over_kn,
-            mu,
-            kt_over_kn_sqrt,
-        } => (kt_over_kn * k_tan, mu, kt_over_kn_sqrt),
-    };
-    let c_t = 2.0 * zeta * sqrt_mk * kt_ratio;
-    let v_t = v_rel - vn * n;
-    let mut s = rotate_into_plane(*spring_m, n);
-    s += dt * v_t;
-    let limit = mu * f_n.max(0.0);
-    let el2 = s.length_squared() * k_t * k_t;
-    let f_t = if el2 > limit * limit {
-        s *= limit / el2.sqrt();
-        s * k_t
-    } else {
-        let f = k_t * s + c_t * v_t;
-        let f2 = f.length_squared();
-        if f2 > limit * limit {
-            f * (limit / f2.sqrt())
-        } else {
-            f
-        }
-    };
-    *spring_m = s;
-    PairOutput {
-        force_i: f_t - f_n * n,
-        tangential_i: f_t,
-        normal_force: f_n,
-        k_tangent: k_tan,
-    }
-}
-
-/// Rolling resistance, elastic-plastic spring-dashpot (Ai et al. 2011, type C): the spring
-/// moment `m` on `i` (N m) is rotated into the tangent plane, loaded by -k_r w_r dt with the
-/// relative rolling velocity w_r = (w_i - w_j) projected on the tangent plane, and capped at
-/// mu_r R* F_n; the viscous part -2 eta_r sqrt(I_r k_r) w_r acts only below the cap. Returns
-/// the moment on `i`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rolling_response(
-    rl: &ResolvedRolling,
-    dt: f64,
-    n: DVec3,
-    k_n: f64,
-    r_star: f64,
-    f_n: f64,
-    w_rel: DVec3,
-    inv_ir: f64,
-    m: &mut DVec3,
-) -> DVec3 {
-    let k_r = 2.25 * k_n * rl.mu_r * rl.mu_r * r_star * r_star;
-    let wr = w_rel - w_rel.dot(n) * n;
-    let mut s = rotate_into_plane(*m, n);
-    s -= k_r * dt * wr;
-    let limit = rl.mu_r * r_star * f_n.max(0.0);
-    let s2 = s.length_squared();
-    if s2 > limit * limit {
-        if s2 > 0.0 {
-            s *= limit / s2.sqrt();
-        }
-        *m = s;
-        s
-    } else {
-        *m = s;
-        let c_r = if inv_ir > 0.0 {
-            2.0 * rl.eta_r * (k_r / inv_ir).sqrt()
-        } else {
-            0.0
-        };
-        s - c_r * wr
     }
 }
 
@@ -1569,6 +1418,14 @@ fn block_body(
                 let law = &ctx.laws[ctx.material[i] as usize * ctx.n_mat + wall.material as usize];
                 let wk = w[k];
                 let v_rel = vw - v[k] - (ri * wk).cross(nrm);
+                let rolling = match (&law.rolling, roll.as_deref_mut()) {
+                    (Some(_), Some(r)) => Some(RollingInput {
+                        w_rel: wk,
+                        inv_ir: 1.0 / (1.4 * ctx.mass[i] * ri * ri),
+                        moment_n_m: &mut r[he],
+                    }),
+                    _ => None,
+                };
                 let out = pair_response(
                     law,
                     ctx.hist_dt,
@@ -1578,21 +1435,11 @@ fn block_body(
                     ctx.mass[i],
                     v_rel,
                     &mut tang[he],
+                    rolling,
                 );
                 let mut t = ri * nrm.cross(out.tangential_i);
-                if let (Some(rl), Some(r)) = (&law.rolling, roll.as_deref_mut()) {
-                    let inv_ir = 1.0 / (1.4 * ctx.mass[i] * ri * ri);
-                    t += rolling_response(
-                        rl,
-                        ctx.hist_dt,
-                        nrm,
-                        out.k_tangent,
-                        ri,
-                        out.normal_force,
-                        wk,
-                        inv_ir,
-                        &mut r[he],
-                    );
+                if let Some(m) = out.rolling_moment_i {
+                    t += m;
                 }
                 fi += out.force_i;
                 ti += t;
@@ -1603,22 +1450,4 @@ fn block_body(
         torque[k] = ti;
     }
     max_d2
-}
-
-/// Rotates a history vector into the plane normal to `n` keeping its length: projection, then
-/// rescaling by |old| / |projected|. When the out-of-plane part is below 1e-5 of the length
-/// (a rotation of less than 1e-5 rad since the last step), the rescaling differs from 1 by less
-/// than 5e-11 and is skipped (a division and a square root off the kernel's critical path).
-#[inline(always)]
-fn rotate_into_plane(old: DVec3, n: DVec3) -> DVec3 {
-    let a = old.dot(n);
-    let s = old - a * n;
-    let old2 = old.length_squared();
-    if a * a > 1e-10 * old2 {
-        let p2 = s.length_squared();
-        if p2 > 0.0 {
-            return s * (old2 / p2).sqrt();
-        }
-    }
-    s
 }
