@@ -186,7 +186,10 @@ fn timed_in_pool(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| DemError::InvalidRequest(format!("thread pool: {e}")))?;
+        .map_err(|e| DemError::ThreadPool {
+            threads,
+            source: e.into(),
+        })?;
     pool.install(|| {
         let mut sys = build()?;
         sys.run(warmup);

@@ -1,5 +1,7 @@
 //! Typed errors of the grain solver. Library code never panics on user input; it returns these.
 
+use std::sync::Arc;
+
 use thiserror::Error;
 
 /// Everything that can be wrong with a DEM set-up or a request to it.
@@ -83,4 +85,52 @@ pub enum DemError {
     /// A request to a measurement or benchmark is inconsistent.
     #[error("invalid request: {0}")]
     InvalidRequest(String),
+    /// The thread pool of a benchmark could not be built.
+    #[error("thread pool of {threads} threads could not be built")]
+    ThreadPool {
+        /// Requested number of threads, >= 1.
+        threads: usize,
+        /// Rayon's reason.
+        #[source]
+        source: ThreadPoolError,
+    },
+}
+
+/// Why rayon could not build a thread pool, shared so that [`DemError`] stays `Clone`; two are
+/// equal when they are the same failure.
+#[derive(Debug, Clone, Error)]
+#[error(transparent)]
+pub struct ThreadPoolError(Arc<rayon::ThreadPoolBuildError>);
+
+impl PartialEq for ThreadPoolError {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl From<rayon::ThreadPoolBuildError> for ThreadPoolError {
+    fn from(e: rayon::ThreadPoolBuildError) -> Self {
+        Self(Arc::new(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_pool_failure_keeps_rayon_reason_as_source() {
+        // Touching the global pool initialises it, so building it again must fail.
+        rayon::current_num_threads();
+        let e = rayon::ThreadPoolBuilder::new().build_global().unwrap_err();
+        let reason = e.to_string();
+        let err = DemError::ThreadPool {
+            threads: 2,
+            source: e.into(),
+        };
+        let source = std::error::Error::source(&err).expect("source kept");
+        assert_eq!(source.to_string(), reason);
+        assert!(!err.to_string().contains(&reason));
+        assert_eq!(err.clone(), err);
+    }
 }
