@@ -1,0 +1,68 @@
+//! The history file of a recorder: every record as CSV in long form.
+
+use super::LayerRecorder;
+use crate::SoilError;
+
+impl LayerRecorder {
+    /// Writes every record as CSV in long form, one row per (record, layer), with the columns
+    /// of [`HISTORY_COLUMNS`] (SI units in the names; an empty r_u cell where sigma'_v0 <= 0).
+    pub fn write_history_csv(&self, mut w: impl std::io::Write) -> Result<(), SoilError> {
+        let io = |e: std::io::Error| SoilError::InvalidRequest(format!("writing history: {e}"));
+        writeln!(w, "{}", HISTORY_COLUMNS.join(",")).map_err(io)?;
+        let acc: Vec<Vec<f64>> = (0..self.layers.count)
+            .map(|k| self.layer_acceleration_m_s2(k))
+            .collect();
+        for (i, s) in self.samples.iter().enumerate() {
+            for (k, l) in s.layers.iter().enumerate() {
+                let ru = l
+                    .pore_pressure_ratio
+                    .map(|r| r.to_string())
+                    .unwrap_or_default();
+                let a = acc[k].get(i).copied().unwrap_or(0.0);
+                writeln!(
+                    w,
+                    "{},{k},{},{},{},{},{ru},{},{},{},{},{},{},{},{},{},{a},{}",
+                    s.time_s,
+                    l.state.z_mid_m,
+                    s.base.acceleration_m_s2,
+                    l.state.pore_pressure_pa,
+                    l.excess_pore_pressure_pa,
+                    l.state.vertical_effective_stress_pa,
+                    l.state.horizontal_effective_stress_pa,
+                    l.state.shear_stress_xz_pa,
+                    l.shear_strain,
+                    l.volumetric_strain,
+                    l.state.porosity,
+                    l.state.coordination,
+                    l.velocity_x_lab_m_s,
+                    l.displacement_x_rel_m,
+                    s.surface_settlement_m
+                )
+                .map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Columns of [`LayerRecorder::write_history_csv`].
+pub const HISTORY_COLUMNS: [&str; 18] = [
+    "time_s",
+    "layer",
+    "z_mid_m",
+    "base_acceleration_m_s2",
+    "pore_pressure_pa",
+    "excess_pore_pressure_pa",
+    "pore_pressure_ratio",
+    "vertical_effective_stress_pa",
+    "horizontal_effective_stress_pa",
+    "shear_stress_xz_pa",
+    "shear_strain",
+    "volumetric_strain",
+    "porosity",
+    "coordination",
+    "velocity_x_lab_m_s",
+    "displacement_x_rel_m",
+    "acceleration_x_lab_m_s2",
+    "surface_settlement_m",
+];
