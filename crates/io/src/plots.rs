@@ -20,6 +20,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 use plotters_backend::{BackendColor, BackendCoord, BackendTextStyle, DrawingErrorKind};
 use quicksand_soil::layers::{LayerRecorder, LayerSample, Sample};
+use quicksand_soil::STANDARD_GRAVITY_M_S2;
 
 use crate::atomic::write_atomic;
 use crate::IoError;
@@ -38,8 +39,6 @@ pub const PLOT_FILES: [&str; 6] = [
     "profiles.png",
 ];
 
-/// Standard gravity (m/s^2), the unit g of the acceleration plots.
-const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 /// r_u axes are clipped to this range at most (-); larger values (a layer with a tiny
 /// sigma'_v0) run off the top.
 const RATIO_AXIS_LIMITS: (f64, f64) = (-0.5, 2.0);
