@@ -20,11 +20,11 @@ pub const COLUMNS: [&str; 12] = [
     "x", "y", "z", "radius", "density", "fixed", "vx", "vy", "vz", "wx", "wy", "wz",
 ];
 
-fn io_error(line: usize, e: std::io::Error) -> SoilError {
-    SoilError::Parse {
+fn io_error(line: usize, source: std::io::Error) -> SoilError {
+    SoilError::Io {
         what: WHAT,
         line,
-        message: format!("I/O error: {e}"),
+        source,
     }
 }
 

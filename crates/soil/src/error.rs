@@ -1,10 +1,11 @@
 //! Typed errors of the soil layer. Library code never panics on user input; it returns these.
 
 use quicksand_dem::DemError;
+use quicksand_sim::CoupledError;
 use thiserror::Error;
 
 /// Everything that can be wrong with a deposit, an excitation or a measurement request.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error)]
 pub enum SoilError {
     /// A scalar parameter lies outside its documented range.
     #[error("invalid parameter `{name}` = {value}: {reason}")]
@@ -28,6 +29,38 @@ pub enum SoilError {
         line: usize,
         /// What is wrong, with the offending text.
         message: String,
+    },
+    /// A file could not be read or written; `line` is 1-based.
+    #[error("{what}, line {line}: I/O error: {source}")]
+    Io {
+        /// The kind of file, as for [`SoilError::Parse`].
+        what: &'static str,
+        /// 1-based line number.
+        line: usize,
+        /// The reader's or writer's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file parsed, but the record it holds is refused; `line` is 1-based (0 when the problem
+    /// is the whole file).
+    #[error("{what}, line {line}: {source}")]
+    InvalidRecord {
+        /// The kind of file, as for [`SoilError::Parse`].
+        what: &'static str,
+        /// 1-based line number.
+        line: usize,
+        /// Why the record is refused.
+        #[source]
+        source: Box<SoilError>,
+    },
+    /// An output (e.g. a layer history) could not be written.
+    #[error("invalid request: writing {what}: {source}")]
+    Write {
+        /// What was being written (`"history"`).
+        what: &'static str,
+        /// The writer's error.
+        #[source]
+        source: std::io::Error,
     },
     /// Random placement could not fit all grains into the generation box.
     #[error(
@@ -61,9 +94,54 @@ pub enum SoilError {
         unbalanced_threshold: f64,
     },
     /// The coupled model failed during a run (unstable fluid, a grain moving too fast, ...).
-    #[error("{0}")]
-    Model(String),
+    #[error("at fluid step {step}: {source}")]
+    Model {
+        /// The lattice's step count when the coupled step began.
+        step: u64,
+        /// The coupled model's error.
+        #[source]
+        source: CoupledError,
+    },
     /// The grain solver refused a set-up.
     #[error(transparent)]
     Grains(#[from] DemError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    /// The errors that wrap a lower-level one print as the messages they replaced did, and
+    /// give that error as their source.
+    #[test]
+    fn wrapped_errors_keep_their_text_and_their_source() {
+        let io = || std::io::Error::new(std::io::ErrorKind::InvalidData, "bad bytes");
+        let e = SoilError::Io {
+            what: "deposit CSV",
+            line: 3,
+            source: io(),
+        };
+        assert_eq!(e.to_string(), "deposit CSV, line 3: I/O error: bad bytes");
+        assert_eq!(e.source().unwrap().to_string(), "bad bytes");
+        let e = SoilError::InvalidRecord {
+            what: "AT2 record",
+            line: 0,
+            source: Box::new(SoilError::InvalidRequest("no samples".into())),
+        };
+        assert_eq!(
+            e.to_string(),
+            "AT2 record, line 0: invalid request: no samples"
+        );
+        assert_eq!(
+            e.source().unwrap().to_string(),
+            "invalid request: no samples"
+        );
+        let e = SoilError::Write {
+            what: "history",
+            source: io(),
+        };
+        assert_eq!(e.to_string(), "invalid request: writing history: bad bytes");
+        assert!(e.source().is_some());
+    }
 }

@@ -584,10 +584,25 @@ fn perr(what: &'static str, line: usize, message: impl Into<String>) -> SoilErro
     }
 }
 
+/// A record refused as a whole (line 0), keeping the reason as the source.
+fn invalid_record(what: &'static str, e: SoilError) -> SoilError {
+    SoilError::InvalidRecord {
+        what,
+        line: 0,
+        source: Box::new(e),
+    }
+}
+
 fn read_lines(r: impl BufRead, what: &'static str) -> Result<Vec<String>, SoilError> {
     r.lines()
         .enumerate()
-        .map(|(k, l)| l.map_err(|e| perr(what, k + 1, format!("I/O error: {e}"))))
+        .map(|(k, l)| {
+            l.map_err(|source| SoilError::Io {
+                what,
+                line: k + 1,
+                source,
+            })
+        })
         .collect()
 }
 
@@ -711,7 +726,7 @@ pub fn read_at2(r: impl BufRead) -> Result<AccelerationRecord, SoilError> {
             format!("{} values, the header says NPTS = {npts}", acc.len()),
         ));
     }
-    AccelerationRecord::uniform(dt, acc).map_err(|e| perr(AT2, 0, e.to_string()))
+    AccelerationRecord::uniform(dt, acc).map_err(|e| invalid_record(AT2, e))
 }
 
 /// Reads a two-column CSV of time and acceleration. The header states the units: `time_s` and
@@ -799,7 +814,7 @@ pub fn read_acceleration_csv(r: impl BufRead) -> Result<AccelerationRecord, Soil
         times_s: times,
         acceleration_m_s2: acc,
     };
-    r.validate().map_err(|e| perr(ACC_CSV, 0, e.to_string()))?;
+    r.validate().map_err(|e| invalid_record(ACC_CSV, e))?;
     Ok(r)
 }
 

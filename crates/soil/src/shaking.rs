@@ -224,7 +224,7 @@ impl ShakingJob {
         model.set_base_acceleration_m_s2(DVec3::new(a, 0.0, 0.0));
         model
             .step()
-            .map_err(|e| SoilError::Model(format!("at fluid step {step}: {e}")))?;
+            .map_err(|source| SoilError::Model { step, source })?;
         self.record_if_due(model)?;
         Ok(phase)
     }

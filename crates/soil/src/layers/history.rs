@@ -7,7 +7,10 @@ impl LayerRecorder {
     /// Writes every record as CSV in long form, one row per (record, layer), with the columns
     /// of [`HISTORY_COLUMNS`] (SI units in the names; an empty r_u cell where sigma'_v0 <= 0).
     pub fn write_history_csv(&self, mut w: impl std::io::Write) -> Result<(), SoilError> {
-        let io = |e: std::io::Error| SoilError::InvalidRequest(format!("writing history: {e}"));
+        let io = |source| SoilError::Write {
+            what: "history",
+            source,
+        };
         writeln!(w, "{}", HISTORY_COLUMNS.join(",")).map_err(io)?;
         let acc: Vec<Vec<f64>> = (0..self.layers.count)
             .map(|k| self.layer_acceleration_m_s2(k))
