@@ -1,10 +1,17 @@
-//! Deposit files: one grain per row, comma-separated, with a header naming the columns.
+//! Grain CSV files, one format for the deposit files written here and for a scenario's
+//! `grains.file` (which `quicksand-io` reads through [`read_deposit_csv`]): one grain per row,
+//! comma-separated, with a header naming the columns.
 //!
-//! Required columns `x,y,z,radius` (m); optional `density` (kg/m^3), `fixed` (0/1 or
-//! true/false), `vx,vy,vz` (m/s) and `wx,wy,wz` (rad/s), in any order. The scenario reader of
-//! `quicksand-io` reads the same columns. Blank lines and lines starting with `#` are skipped.
-//! Numbers are written in Rust's shortest round-trip form, so a saved deposit reloads bit for
-//! bit. Errors carry the 1-based line number.
+//! Required columns `x,y,z,radius` (m); optional `density` (kg/m^3), `fixed` (0/1, also as
+//! `1.0`, or true/false in any case: a fixed grain does not respond to forces and moves with
+//! its given velocity and spin), `vx,vy,vz` (m/s) and `wx,wy,wz` (rad/s), 0 (not fixed) by
+//! default. Columns may come in any order, their names in any case; unknown or repeated ones
+//! are refused. Blank lines and lines whose first non-blank character is `#` are skipped
+//! anywhere; the header is the first other line. A cell may be enclosed in double quotes
+//! (without a comma inside), a leading UTF-8 byte-order mark is ignored and lines may end in
+//! CRLF. Numbers are written in Rust's shortest round-trip form, so a saved deposit reloads bit
+//! for bit. Errors carry the 1-based line number (the header's included; 0 for the whole file)
+//! and name the column at fault.
 
 use std::io::{BufRead, Write};
 
@@ -66,77 +73,74 @@ pub fn write_deposit_csv(mut w: impl Write, grains: &[DepositGrain]) -> Result<(
     Ok(())
 }
 
-/// Reads grains written by [`write_deposit_csv`] or by hand. Every value must be finite,
-/// radii > 0 and densities > 0; unknown or repeated columns are refused (a misspelt column
-/// would otherwise be ignored silently).
+/// Reads grains written by [`write_deposit_csv`] or by hand, in the format of the module
+/// documentation. Every value must be finite, radii > 0 and densities > 0; unknown or repeated
+/// columns are refused (a misspelt column would otherwise be ignored silently).
 pub fn read_deposit_csv(r: impl BufRead) -> Result<Vec<DepositGrain>, SoilError> {
     let mut columns: Option<Vec<usize>> = None;
     let mut out = Vec::new();
     for (k, line) in r.lines().enumerate() {
         let n = k + 1;
         let line = line.map_err(|e| io_error(n, e))?;
-        let t = line.trim();
+        let t = if k == 0 {
+            line.trim_start_matches('\u{feff}')
+        } else {
+            &line
+        }
+        .trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let cells: Vec<&str> = t.split(',').map(str::trim).collect();
+        let cells: Vec<&str> = t.split(',').map(cell).collect();
         let Some(cols) = &columns else {
             columns = Some(parse_header(&cells, n)?);
             continue;
         };
         if cells.len() != cols.len() {
-            return Err(SoilError::Parse {
-                what: WHAT,
-                line: n,
-                message: format!("{} values, the header has {}", cells.len(), cols.len()),
-            });
+            return Err(parse_error(
+                n,
+                format!("{} fields, the header has {}", cells.len(), cols.len()),
+            ));
         }
         let mut vals = [f64::NAN; 12];
         let mut present = [false; 12];
         for (cell, &c) in cells.iter().zip(cols) {
             present[c] = true;
             vals[c] = if COLUMNS[c] == "fixed" {
-                match cell.to_ascii_lowercase().as_str() {
-                    "0" | "false" => 0.0,
-                    "1" | "true" => 1.0,
-                    _ => {
-                        return Err(SoilError::Parse {
-                            what: WHAT,
-                            line: n,
-                            message: format!("`fixed` must be 0, 1, true or false, got `{cell}`"),
-                        })
-                    }
-                }
+                fixed_value(cell).ok_or_else(|| {
+                    parse_error(
+                        n,
+                        format!("column `fixed`: `{cell}` must be 0, 1, true or false"),
+                    )
+                })?
             } else {
-                let v: f64 = cell.parse().map_err(|_| SoilError::Parse {
-                    what: WHAT,
-                    line: n,
-                    message: format!("`{}`: `{cell}` is not a number", COLUMNS[c]),
+                let v: f64 = cell.parse().map_err(|_| {
+                    parse_error(
+                        n,
+                        format!("column `{}`: `{cell}` is not a number", COLUMNS[c]),
+                    )
                 })?;
                 if !v.is_finite() {
-                    return Err(SoilError::Parse {
-                        what: WHAT,
-                        line: n,
-                        message: format!("`{}` must be finite, got `{cell}`", COLUMNS[c]),
-                    });
+                    return Err(parse_error(
+                        n,
+                        format!("column `{}`: must be finite, got `{cell}`", COLUMNS[c]),
+                    ));
                 }
                 v
             };
         }
         let get = |c: usize| if present[c] { vals[c] } else { 0.0 };
         if !(vals[3] > 0.0) {
-            return Err(SoilError::Parse {
-                what: WHAT,
-                line: n,
-                message: format!("radius must be > 0, got {}", vals[3]),
-            });
+            return Err(parse_error(
+                n,
+                format!("column `radius`: {} must be > 0 (m)", vals[3]),
+            ));
         }
         if present[4] && !(vals[4] > 0.0) {
-            return Err(SoilError::Parse {
-                what: WHAT,
-                line: n,
-                message: format!("density must be > 0, got {}", vals[4]),
-            });
+            return Err(parse_error(
+                n,
+                format!("column `density`: {} must be > 0 (kg/m^3)", vals[4]),
+            ));
         }
         out.push(DepositGrain {
             position_m: DVec3::new(vals[0], vals[1], vals[2]),
@@ -148,13 +152,35 @@ pub fn read_deposit_csv(r: impl BufRead) -> Result<Vec<DepositGrain>, SoilError>
         });
     }
     if columns.is_none() {
-        return Err(SoilError::Parse {
-            what: WHAT,
-            line: 0,
-            message: "empty file: no header line".into(),
-        });
+        return Err(parse_error(0, "empty file: no header line".into()));
     }
     Ok(out)
+}
+
+fn parse_error(line: usize, message: String) -> SoilError {
+    SoilError::Parse {
+        what: WHAT,
+        line,
+        message,
+    }
+}
+
+/// A cell without its surrounding blanks and double quotes.
+fn cell(text: &str) -> &str {
+    let t = text.trim();
+    t.strip_prefix('"')
+        .and_then(|u| u.strip_suffix('"'))
+        .map_or(t, str::trim)
+}
+
+/// The value of a `fixed` cell: 1 or 0 for `true` or `false` (any case), else the number
+/// when it is 0 or 1 (`1.0` included).
+fn fixed_value(cell: &str) -> Option<f64> {
+    match cell.to_ascii_lowercase().as_str() {
+        "true" => Some(1.0),
+        "false" => Some(0.0),
+        _ => cell.parse::<f64>().ok().filter(|v| *v == 0.0 || *v == 1.0),
+    }
 }
 
 fn parse_header(cells: &[&str], line: usize) -> Result<Vec<usize>, SoilError> {
@@ -162,31 +188,26 @@ fn parse_header(cells: &[&str], line: usize) -> Result<Vec<usize>, SoilError> {
     for c in cells {
         let name = c.to_ascii_lowercase();
         let Some(k) = COLUMNS.iter().position(|&x| x == name) else {
-            return Err(SoilError::Parse {
-                what: WHAT,
+            return Err(parse_error(
                 line,
-                message: format!(
-                    "unknown column `{c}` (known: {}); the header must come first",
+                format!(
+                    "unknown column `{c}`; allowed: {} (x,y,z,radius required), and the \
+                     header must come first",
                     COLUMNS.join(",")
                 ),
-            });
+            ));
         };
         if cols.contains(&k) {
-            return Err(SoilError::Parse {
-                what: WHAT,
-                line,
-                message: format!("column `{c}` appears twice"),
-            });
+            return Err(parse_error(line, format!("column `{c}` appears twice")));
         }
         cols.push(k);
     }
     for req in ["x", "y", "z", "radius"] {
         if !cells.iter().any(|c| c.eq_ignore_ascii_case(req)) {
-            return Err(SoilError::Parse {
-                what: WHAT,
+            return Err(parse_error(
                 line,
-                message: format!("required column `{req}` missing"),
-            });
+                format!("missing required column `{req}`"),
+            ));
         }
     }
     Ok(cols)
@@ -233,6 +254,66 @@ mod tests {
         assert_eq!(g[0].position_m, DVec3::new(1.0, 2.0, 3.0));
         assert_eq!(g[0].radius_m, 0.5e-3);
         assert!(!g[0].fixed && g[0].density_kg_m3.is_none());
+    }
+
+    /// What either former reader accepted reads the same: `fixed` as 0/1, `1.0` or
+    /// true/false, quoted cells, a byte-order mark, indented comments, names in any case.
+    #[test]
+    fn the_union_of_the_former_readers_dialects_is_accepted() {
+        let text = "\u{feff}# grains\n  # indented comment\nX,y,z,Radius,fixed\n\
+                    1,2,3,0.5,1.0\n\"4\", \" 5 \",6,0.25,TRUE\n7,8,9,0.125,false\n\n0,0,1,1,0\n";
+        let g = read_deposit_csv(text.as_bytes()).unwrap();
+        assert_eq!(g.len(), 4);
+        assert_eq!(g[1].position_m, DVec3::new(4.0, 5.0, 6.0));
+        let fixed: Vec<bool> = g.iter().map(|g| g.fixed).collect();
+        assert_eq!(fixed, [true, true, false, false]);
+    }
+
+    fn message_of(text: &str) -> (usize, String) {
+        match read_deposit_csv(text.as_bytes()) {
+            Err(SoilError::Parse { line, message, .. }) => (line, message),
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn errors_name_the_column() {
+        let cases = [
+            (
+                "x,y,z,radius\n0,0,abc,1\n",
+                2,
+                "column `z`: `abc` is not a number",
+            ),
+            (
+                "x,y,z,radius\n0,0,inf,1\n",
+                2,
+                "column `z`: must be finite, got `inf`",
+            ),
+            (
+                "x,y,z,radius\n0,0,0,-1\n",
+                2,
+                "column `radius`: -1 must be > 0 (m)",
+            ),
+            (
+                "x,y,z,radius,density\n0,0,0,1,0\n",
+                2,
+                "column `density`: 0 must be > 0",
+            ),
+            (
+                "x,y,z,radius,fixed\n0,0,0,1,2\n",
+                2,
+                "column `fixed`: `2` must be 0, 1",
+            ),
+            ("x,y,z,radius,colour\n", 1, "unknown column `colour`"),
+            ("x,y,z\n", 1, "missing required column `radius`"),
+            ("x,y,z,radius,Y\n", 1, "column `Y` appears twice"),
+            ("x,y,z,radius\n0,0,0\n", 2, "3 fields, the header has 4"),
+            ("# only a comment\n", 0, "empty file: no header line"),
+        ];
+        for (text, line, start) in cases {
+            let (l, m) = message_of(text);
+            assert!(l == line && m.starts_with(start), "{text:?}: line {l}: {m}");
+        }
     }
 
     fn line_of(text: &str) -> usize {
