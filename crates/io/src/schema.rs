@@ -493,8 +493,8 @@ pub fn scenario_schema() -> Vec<Field> {
                     "",
                     Presence::Default("none"),
                     "CSV file of grains, relative to the scenario's folder: columns x,y,z,radius \
-                     (m) and optional density (kg/m^3), fixed (0/1), vx,vy,vz (m/s), wx,wy,wz \
-                     (rad/s); [[grain]] entries add more",
+                     (m) and optional density (kg/m^3), fixed (0/1 or true/false), vx,vy,vz \
+                     (m/s), wx,wy,wz (rad/s); [[grain]] entries add more",
                 ),
                 field(
                     "density_kg_m3",
