@@ -1,0 +1,65 @@
+//! Measurements per horizontal layer and their time histories.
+//!
+//! A deposit is cut into horizontal layers of equal thickness (a few grain diameters: thin
+//! enough to resolve the r_u profile, thick enough that each layer holds some tens of grains,
+//! which keeps the contact-stress average meaningful). Two kinds of layer membership are used:
+//!
+//! - **Eulerian** (fixed slabs): excess pore pressure (mean lattice pressure of the fluid cells
+//!   whose centre lies in the slab), contact stress tensor (Love-Weber, `dem::measure`, the
+//!   branch vectors clipped to the slab), porosity (exact sphere-slab volumes), coordination
+//!   number of the grains with centre in the slab;
+//! - **Lagrangian** (the grains in each slab at the first record, followed by id): horizontal
+//!   velocity and displacement (x unwrapped across the periodic box), from which shear strain
+//!   and accelerations follow, and the surface settlement (the grains of the top layer).
+//!
+//! Shaking is along x. The vertical effective stress is the contact stress sigma'_zz (the
+//! lattice carries only the excess pore pressure, gravity being kept out of the fluid), and
+//! r_u = u_excess / sigma'_v0 with both at the same layer and sigma'_v0 the first record's
+//! sigma'_zz.
+
+mod base;
+mod geometry;
+mod history;
+mod measure;
+mod recorder;
+mod spectral;
+mod summary;
+
+pub use base::{BaseState, Frame};
+pub use geometry::Layers;
+pub use history::HISTORY_COLUMNS;
+pub use measure::{
+    buoyant_overburden_pa, layer_pore_pressure_pa, layer_velocity_m_s, measure_layers,
+    measure_model, LayerState,
+};
+pub use recorder::{LayerRecorder, LayerSample, Sample};
+pub use spectral::{
+    fourier_amplitude, konno_ohmachi_weight, spectral_ratio, SpectralOptions, SpectralRatio,
+    SpectralSmoothing,
+};
+pub use summary::{LayerSummary, ShakingSummary};
+
+/// Grain diameter of [`test_deposit`] (m).
+#[cfg(test)]
+const D_M: f64 = 1.0e-3;
+
+/// The unit tests' deposit: 500 grains of 0.9-1.1 mm settled with friction 0.3 in a box of
+/// 6 x 6 diameters.
+#[cfg(test)]
+fn test_deposit() -> crate::deposit::Prepared {
+    use crate::deposit::{normal_stiffness_for_overlap, prepare, DepositSpec};
+    use crate::gradation::Gradation;
+    let k = normal_stiffness_for_overlap(D_M, 150.0, 1e-3).unwrap();
+    let mut s = DepositSpec::new(
+        6.0 * D_M,
+        6.0 * D_M,
+        Gradation::Uniform {
+            min_diameter_m: 0.9 * D_M,
+            max_diameter_m: 1.1 * D_M,
+        },
+        500,
+        k,
+    );
+    s.deposition_friction = 0.3;
+    prepare(&s).unwrap()
+}
