@@ -9,7 +9,7 @@ use quicksand_scenario::sections::grains::Probe;
 use quicksand_sim::CoupledModel;
 use quicksand_units::LatticeUnits;
 
-use super::Reporter;
+use super::{open_csv, Reporter};
 use crate::RunError;
 
 /// Fixed columns of `coupled_summary.csv` (probe columns follow).
@@ -64,13 +64,7 @@ impl Reporter<CoupledModel> for CoupledSummaryCsv<'_> {
         let mut columns: Vec<String> = COUPLED_COLUMNS.iter().map(|s| s.to_string()).collect();
         columns.extend(self.probes.iter().enumerate().map(|(k, p)| p.column(k)));
         let columns: Vec<&str> = columns.iter().map(|s| s.as_str()).collect();
-        let path = self.out.join(FILE);
-        self.csv = Some(if start_step > 0 {
-            CsvSeries::resume(&path, &columns, start_step)?
-        } else {
-            CsvSeries::create(&path, &columns)?
-        });
-        files.push(FILE.to_string());
+        self.csv = Some(open_csv(self.out, FILE, &columns, start_step, files)?);
         if start_step == 0 {
             self.record(model, files)?;
         }

@@ -6,7 +6,7 @@ use std::path::Path;
 use quicksand_output::series::CsvSeries;
 use quicksand_sim::FluidModel;
 
-use super::Reporter;
+use super::{open_csv, Reporter};
 use crate::RunError;
 
 /// Header of `fluid_summary.csv`.
@@ -54,13 +54,7 @@ impl Reporter<FluidModel> for FluidSummaryCsv<'_> {
         start_step: u64,
         files: &mut Vec<String>,
     ) -> Result<(), RunError> {
-        let path = self.out.join(FILE);
-        self.csv = Some(if start_step > 0 {
-            CsvSeries::resume(&path, &SUMMARY_COLUMNS, start_step)?
-        } else {
-            CsvSeries::create(&path, &SUMMARY_COLUMNS)?
-        });
-        files.push(FILE.to_string());
+        self.csv = Some(open_csv(self.out, FILE, &SUMMARY_COLUMNS, start_step, files)?);
         if start_step == 0 {
             self.record(model, files)?;
         }

@@ -7,7 +7,7 @@ use std::path::Path;
 use quicksand_output::series::CsvSeries;
 use quicksand_sim::CoupledModel;
 
-use super::Reporter;
+use super::{open_csv, Reporter};
 use crate::RunError;
 
 /// Columns of `grains.csv`.
@@ -48,13 +48,7 @@ impl Reporter<CoupledModel> for GrainsCsv<'_> {
         start_step: u64,
         files: &mut Vec<String>,
     ) -> Result<(), RunError> {
-        let path = self.out.join(FILE);
-        self.csv = Some(if start_step > 0 {
-            CsvSeries::resume(&path, &GRAIN_COLUMNS, start_step)?
-        } else {
-            CsvSeries::create(&path, &GRAIN_COLUMNS)?
-        });
-        files.push(FILE.to_string());
+        self.csv = Some(open_csv(self.out, FILE, &GRAIN_COLUMNS, start_step, files)?);
         if start_step == 0 {
             self.record(model, files)?;
         }

@@ -18,6 +18,10 @@ pub use fluid_summary::FluidSummaryCsv;
 pub use grains_csv::GrainsCsv;
 pub use model_view::ModelView;
 
+use std::path::Path;
+
+use quicksand_output::series::CsvSeries;
+
 use crate::RunError;
 
 /// One output of a run: a file or a series of files written from the model's state.
@@ -55,6 +59,26 @@ pub trait Reporter<M: ?Sized> {
 /// first step at or after each multiple of `every`; never for `every` = 0.
 pub fn due(every: u64, step: u64, stride: u64) -> bool {
     every > 0 && step / every > (step - stride) / every
+}
+
+/// Opens the CSV series `file` in folder `out` for a run starting at `start_step`: created
+/// with `columns` as its header for a new run, cut back to that step for a resumed one; lists
+/// it in `files`.
+fn open_csv(
+    out: &Path,
+    file: &str,
+    columns: &[&str],
+    start_step: u64,
+    files: &mut Vec<String>,
+) -> Result<CsvSeries, RunError> {
+    let path = out.join(file);
+    let csv = if start_step > 0 {
+        CsvSeries::resume(&path, columns, start_step)?
+    } else {
+        CsvSeries::create(&path, columns)?
+    };
+    files.push(file.to_string());
+    Ok(csv)
 }
 
 /// The outputs of a run, called in the order they were added.
