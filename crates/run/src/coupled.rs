@@ -258,7 +258,7 @@ pub fn run_coupled_with(
             None => model.step().map_err(|source| RunError::Coupled {
                 origin: origin.to_string(),
                 step: model.lattice().steps(),
-                source,
+                source: Box::new(source),
             })?,
         }
         stepping_s += ts.elapsed().as_secs_f64();

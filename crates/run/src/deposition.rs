@@ -73,7 +73,7 @@ pub fn prepare_deposit(
     let soil_err = |source| RunError::Soil {
         origin: origin.to_string(),
         context: "deposit: ".into(),
-        source,
+        source: Box::new(source),
     };
     let mut deposition = Deposition::begin(&spec).map_err(soil_err)?;
     if let Some((snap, path)) = resume {
@@ -273,7 +273,7 @@ pub fn run_deposition(
         RunError::Soil {
             origin: csv.display().to_string(),
             context: String::new(),
-            source: e,
+            source: Box::new(e),
         }
     })?;
     quicksand_output::vtk::grains::write_deposit_vtu(&out.join("deposit.vtu"), &grains)?;

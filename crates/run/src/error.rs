@@ -54,8 +54,8 @@ pub enum RunError {
         origin: String,
         /// Fluid steps done before the failing coupled step.
         step: u64,
-        /// The coupled model's error.
-        source: quicksand_sim::CoupledError,
+        /// The coupled model's error (boxed: it is large).
+        source: Box<quicksand_sim::CoupledError>,
     },
     /// The soil job (deposition, shaking, layer records) failed.
     #[error("{origin}: {context}{source}")]
@@ -64,8 +64,8 @@ pub enum RunError {
         origin: String,
         /// What was being done, as a prefix of the message ("deposit: ", "" when none).
         context: String,
-        /// The soil crate's error.
-        source: quicksand_soil::SoilError,
+        /// The soil crate's error (boxed: it is large).
+        source: Box<quicksand_soil::SoilError>,
     },
     /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
     #[error(
@@ -96,7 +96,7 @@ impl RunError {
         move |source| RunError::Soil {
             origin,
             context,
-            source,
+            source: Box::new(source),
         }
     }
 }

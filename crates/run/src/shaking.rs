@@ -76,7 +76,7 @@ impl ShakingRun {
         let soil_err = |key: &str, source: quicksand_soil::SoilError| RunError::Soil {
             origin: origin.to_string(),
             context: format!("{key}: "),
-            source,
+            source: Box::new(source),
         };
         let excitation = scenario.excitation(origin, base_dir)?;
         let units = model.coupling().grid().units;
@@ -266,7 +266,7 @@ impl ShakingRun {
         let err = |source| RunError::Soil {
             origin: out.display().to_string(),
             context: String::new(),
-            source,
+            source: Box::new(source),
         };
         let mut csv = Vec::new();
         raw.write_history_csv(&mut csv).map_err(err)?;

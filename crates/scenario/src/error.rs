@@ -30,8 +30,8 @@ pub enum ScenarioError {
     Parse {
         /// The scenario file (or `<embedded default>`).
         path: String,
-        /// The reader's error, with line, column and key.
-        source: toml::de::Error,
+        /// The reader's error, with line, column and key (boxed: it is large).
+        source: Box<toml::de::Error>,
     },
     /// A file the scenario names (a motion record) could not be opened.
     #[error("{path}: {context}: {source}")]
@@ -50,8 +50,8 @@ pub enum ScenarioError {
         path: String,
         /// The section or step, as a prefix of the message ("grains: ", "" when none).
         context: String,
-        /// The model's error.
-        source: ModelError,
+        /// The model's error (boxed: the solver crates' errors are large).
+        source: Box<ModelError>,
     },
     /// A value is out of range.
     #[error("{path}: {key} = {value}: {allowed}")]
@@ -103,7 +103,7 @@ impl ScenarioError {
         move |e| ScenarioError::Model {
             path,
             context,
-            source: e.into(),
+            source: Box::new(e.into()),
         }
     }
 }

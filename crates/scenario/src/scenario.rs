@@ -62,7 +62,7 @@ impl Scenario {
     pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
         toml::from_str(text).map_err(|source| ScenarioError::Parse {
             path: origin.to_string(),
-            source,
+            source: Box::new(source),
         })
     }
 

@@ -54,7 +54,13 @@ impl Reporter<FluidModel> for FluidSummaryCsv<'_> {
         start_step: u64,
         files: &mut Vec<String>,
     ) -> Result<(), RunError> {
-        self.csv = Some(open_csv(self.out, FILE, &SUMMARY_COLUMNS, start_step, files)?);
+        self.csv = Some(open_csv(
+            self.out,
+            FILE,
+            &SUMMARY_COLUMNS,
+            start_step,
+            files,
+        )?);
         if start_step == 0 {
             self.record(model, files)?;
         }
