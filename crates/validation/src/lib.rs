@@ -3,10 +3,12 @@
 
 pub mod coupled;
 pub mod dem;
+pub mod error;
 pub mod fluid;
 pub mod report;
 pub mod soil;
 
+pub use error::ValidationError;
 pub use report::{Case, CaseResult, TABLE_HEADER};
 
 /// Every built-in case, fluid first, then grains, then the coupling.

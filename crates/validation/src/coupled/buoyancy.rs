@@ -18,6 +18,7 @@ use quicksand_sim::bench::saturated_bed;
 
 use super::setup::WATER_DENSITY_KG_M3;
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 const TOL_BASE: f64 = 0.01;
 const TOL_FORCE: f64 = 0.01;
@@ -41,18 +42,18 @@ pub fn buoyant_column() -> Vec<CaseResult> {
     }
 }
 
-fn run() -> Result<Vec<CaseResult>, String> {
+fn run() -> Result<Vec<CaseResult>, ValidationError> {
     let case = "buoyant_column";
-    let grains = settled_packing(300, BenchLaw::HertzMindlin).map_err(|e| e.to_string())?;
+    let grains = settled_packing(300, BenchLaw::HertzMindlin)?;
     let g = grains.config().gravity_m_s2;
     let bx = grains.periodic_box();
     let dx = 0.1e-3;
-    let mut model = saturated_bed(grains, dx, 0.55, 4).map_err(|e| e.to_string())?;
+    let mut model = saturated_bed(grains, dx, 0.55, 4)?;
     let units = model.coupling().grid().units;
     let dims = model.lattice().dims();
     let n = |l: f64| (l / dx).round() as usize;
     for _ in 0..STEPS / 2 {
-        model.step().map_err(|e| e.to_string())?;
+        model.step()?;
     }
     let p = model.grains().particles();
     let rho_f = WATER_DENSITY_KG_M3;

@@ -31,6 +31,7 @@ use quicksand_sim::{CoupledModel, CouplingMethod};
 
 use super::setup::{superficial_velocity_lu, Setup, WATER_DENSITY_KG_M3, WATER_VISCOSITY_M2_S};
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 const TOL_DRAG: f64 = 0.02;
 const TOL_TORQUE: f64 = 0.03;
@@ -75,7 +76,7 @@ fn steady_drag(
     reynolds: f64,
     max_steps: u64,
     method: CouplingMethod,
-) -> Result<(f64, CoupledModel), String> {
+) -> Result<(f64, CoupledModel), ValidationError> {
     let units = setup.units();
     let n = setup.dims.cells() as f64;
     // Re = 2 a U / nu as given. The force that keeps an isolated sphere's Stokes
@@ -92,9 +93,7 @@ fn steady_drag(
         _ => [0.0; 3],
     };
     setup.initial_velocity_lu = [u_target + v_lu[0], v_lu[1], v_lu[2]];
-    let mut model = setup
-        .build_with(&[(centre, a_cells, motion)], method)
-        .map_err(|e| e.to_string())?;
+    let mut model = setup.build_with(&[(centre, a_cells, motion)], method)?;
     model.set_fluid_body_force_n_m3([units.force_density_n_m3(f_lu), 0.0, 0.0]);
     let mu = WATER_DENSITY_KG_M3 * WATER_VISCOSITY_M2_S;
     let a_m = a_cells * units.dx_m;
@@ -103,7 +102,7 @@ fn steady_drag(
     let mut k = f64::NAN;
     while model.lattice().steps() < max_steps {
         for _ in 0..200 {
-            model.step().map_err(|e| e.to_string())?;
+            model.step()?;
         }
         let u_s = units.velocity_m_s(superficial_velocity_lu(&model)[0]);
         // Slip: mean fluid velocity relative to the grain, over the fluid volume fraction.

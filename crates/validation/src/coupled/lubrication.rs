@@ -47,6 +47,7 @@ use quicksand_lbm::{
 };
 
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 /// Tolerance on lambda (issue 4).
 const TOL: f64 = 0.10;
@@ -86,7 +87,7 @@ fn brenner(h_over_a: f64) -> Option<f64> {
 
 /// Steady lattice resistance lambda_LB = F / (6 pi nu a U) (without the correction) at centre
 /// height `h_over_a` radii above the wall.
-fn lattice_lambda(h_over_a: f64) -> Result<f64, String> {
+fn lattice_lambda(h_over_a: f64) -> Result<f64, ValidationError> {
     let dims = Dims {
         nx: SIDE,
         ny: SIDE,
@@ -101,7 +102,7 @@ fn lattice_lambda(h_over_a: f64) -> Result<f64, String> {
         collision: Collision::default(),
         tau: TAU,
     };
-    let mut lat = LatticeD3Q15::new(&cfg).map_err(|e| e.to_string())?;
+    let mut lat = LatticeD3Q15::new(&cfg)?;
     let centre = [
         0.5 * SIDE as f64 + 0.1,
         0.5 * SIDE as f64 - 0.2,
@@ -127,8 +128,7 @@ fn lattice_lambda(h_over_a: f64) -> Result<f64, String> {
             }
         })
         .collect();
-    lat.cover_cells_with(&cover, false)
-        .map_err(|e| e.to_string())?;
+    lat.cover_cells_with(&cover, false)?;
     let nu = (TAU - 0.5) / 3.0;
     let scale = 6.0 * std::f64::consts::PI * nu * RADIUS * SPEED;
     let mut last = f64::NAN;
@@ -138,19 +138,21 @@ fn lattice_lambda(h_over_a: f64) -> Result<f64, String> {
             lat.step();
             lat.step();
             // Takes back the mass the moving-wall corrections injected (zero on average).
-            lat.cover_cells(&cover).map_err(|e| e.to_string())?;
+            lat.cover_cells(&cover)?;
         }
         let f = lat.body_loads()[0].force_lu[2];
         let lambda = f / scale;
         if !lambda.is_finite() {
-            return Err("force not finite".into());
+            return Err(ValidationError::Case("force not finite".into()));
         }
         if lat.steps() >= 2000 && ((lambda - last) / lambda).abs() < 2e-5 {
             return Ok(lambda);
         }
         last = lambda;
     }
-    Err(format!("no steady state within {max_steps} steps"))
+    Err(ValidationError::Case(format!(
+        "no steady state within {max_steps} steps"
+    )))
 }
 
 /// lambda of the lubrication correction alone at centre height `h_over_a` (lattice units,
@@ -169,7 +171,7 @@ fn correction_lambda(lub: &Lubrication, h_over_a: f64) -> f64 {
 }
 
 fn run_case(case: &str, heights: &[f64]) -> Vec<CaseResult> {
-    let fail = |q: &str, e: String| {
+    let fail = |q: &str, e: &dyn std::fmt::Display| {
         vec![CaseResult::new(
             case,
             &format!("{q} failed: {e}"),
@@ -181,16 +183,16 @@ fn run_case(case: &str, heights: &[f64]) -> Vec<CaseResult> {
     let nu = (TAU - 0.5) / 3.0;
     let lub = match Lubrication::new(nu, CUTOFF_CELLS, MIN_GAP_CELLS) {
         Ok(l) => l,
-        Err(e) => return fail("lubrication", e.to_string()),
+        Err(e) => return fail("lubrication", &e),
     };
     let box_excess = match lattice_lambda(H_REF) {
         Ok(l) => l + correction_lambda(&lub, H_REF) - BRENNER_REF,
-        Err(e) => return fail("box factor run", e),
+        Err(e) => return fail("box factor run", &e),
     };
     let mut out = Vec::new();
     for &h in heights {
         let Some(reference) = brenner(h) else {
-            return fail("reference", format!("no Brenner value at h/a = {h}"));
+            return fail("reference", &format!("no Brenner value at h/a = {h}"));
         };
         match lattice_lambda(h) {
             Ok(l_lb) => {
@@ -207,7 +209,7 @@ fn run_case(case: &str, heights: &[f64]) -> Vec<CaseResult> {
                     TOL,
                 ));
             }
-            Err(e) => out.extend(fail(&format!("h/a = {h}"), e)),
+            Err(e) => out.extend(fail(&format!("h/a = {h}"), &e)),
         }
     }
     out

@@ -18,6 +18,7 @@ use quicksand_soil::deposit::{normal_stiffness_for_overlap, prepare, DepositSpec
 use quicksand_soil::gradation::Gradation;
 
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 const TOL: f64 = 0.15;
 const D_M: f64 = 1.0e-3;
@@ -37,9 +38,9 @@ pub fn kozeny_carman_permeability() -> Vec<CaseResult> {
     }
 }
 
-fn run() -> Result<Vec<CaseResult>, String> {
+fn run() -> Result<Vec<CaseResult>, ValidationError> {
     let case = "kozeny_carman_permeability";
-    let k_n = normal_stiffness_for_overlap(D_M, 300.0, 1e-3).map_err(|e| e.to_string())?;
+    let k_n = normal_stiffness_for_overlap(D_M, 300.0, 1e-3)?;
     let mut spec = DepositSpec::new(
         6.0 * D_M,
         6.0 * D_M,
@@ -51,7 +52,7 @@ fn run() -> Result<Vec<CaseResult>, String> {
         k_n,
     );
     spec.deposition_friction = 0.3;
-    let prepared = prepare(&spec).map_err(|e| e.to_string())?;
+    let prepared = prepare(&spec)?;
     let (z_lo, z_hi) = prepared.stats.bulk_slab_m;
     let dx = D_M / 10.0;
     let n = |l: f64| (l / dx).round() as usize;
@@ -69,8 +70,7 @@ fn run() -> Result<Vec<CaseResult>, String> {
         faces,
         collision: Collision::default(),
         tau,
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     for g in &prepared.deposit.grains {
         let c = [
             g.position_m.x / dx - 0.5,
@@ -89,9 +89,7 @@ fn run() -> Result<Vec<CaseResult>, String> {
                     if d2 < r * r {
                         let x = i.rem_euclid(dims.nx as i64) as usize;
                         let y = j.rem_euclid(dims.ny as i64) as usize;
-                        lattice
-                            .set_solid(x, y, k as usize, true)
-                            .map_err(|e| e.to_string())?;
+                        lattice.set_solid(x, y, k as usize, true)?;
                     }
                 }
             }

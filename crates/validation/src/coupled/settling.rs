@@ -44,6 +44,7 @@ use quicksand_sim::CouplingMethod;
 
 use super::setup::Setup;
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 /// Tolerance on u_max against the experiment (issue 4).
 const TOL: f64 = 0.05;
@@ -141,7 +142,7 @@ pub struct Settling {
 }
 
 /// Runs the settling of ten Cate et al.'s sphere in `fluid`.
-pub fn settle(fluid: &TenCateFluid) -> Result<Settling, String> {
+pub fn settle(fluid: &TenCateFluid) -> Result<Settling, ValidationError> {
     let nu = fluid.viscosity_pa_s / fluid.density_kg_m3;
     let d = SPHERE_DIAMETER_M;
     let u_sn =
@@ -173,17 +174,15 @@ pub fn settle(fluid: &TenCateFluid) -> Result<Settling, String> {
         0.5 * dims.ny as f64 - 0.5,
         (RELEASE_GAP_M + 0.5 * d) / dx - 0.5,
     ];
-    let mut model = setup
-        .build_with(
-            &[(centre, a_cells, Motion::Free)],
-            CouplingMethod::MomentumExchange,
-        )
-        .map_err(|e| e.to_string())?;
+    let mut model = setup.build_with(
+        &[(centre, a_cells, Motion::Free)],
+        CouplingMethod::MomentumExchange,
+    )?;
     let max_steps = (20.0 * BOX_M[2] / u_sn / dt) as u64;
     let mut history = Vec::new();
     let mut u_max: f64 = 0.0;
     while model.lattice().steps() < max_steps {
-        model.step().map_err(|e| e.to_string())?;
+        model.step()?;
         let p = model.grains().particles();
         let gap = p.position_m[0].z - 0.5 * d;
         let u = -p.velocity_m_s[0].z;

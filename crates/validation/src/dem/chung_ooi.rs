@@ -21,6 +21,7 @@ use quicksand_dem::{ContactLaw, DVec3, DampingModel, Material, Motion, ParticleS
 use super::data::{self, Curve};
 use super::impact::{hertz_analytic, sphere_mass, Impact, Outcome};
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 const TOL_ANALYTIC: f64 = 0.01;
 const TOL_CURVE: f64 = 0.03;
@@ -123,11 +124,11 @@ fn pair(m: Material, law: ContactLaw, r: f64, v: f64, w0: DVec3, w1: DVec3) -> I
     }
 }
 
-fn run(imp: &Impact) -> Result<Outcome, String> {
-    imp.run(2_000_000).map_err(|e| e.to_string())
+fn run(imp: &Impact) -> Result<Outcome, ValidationError> {
+    Ok(imp.run(2_000_000)?)
 }
 
-fn failed(case: &str, quantity: &str, err: &str, tol: f64) -> CaseResult {
+fn failed(case: &str, quantity: &str, err: impl std::fmt::Display, tol: f64) -> CaseResult {
     CaseResult::new(
         case,
         &format!("{quantity} (failed: {err})"),
@@ -267,21 +268,21 @@ pub fn test3() -> Vec<CaseResult> {
 
 /// Largest deviation over the points divided by the reference curve's largest magnitude, held
 /// against the digitised-curve tolerance.
-fn curve_record(
+fn curve_record<E: std::fmt::Display>(
     case: &str,
     quantity: &str,
     reference: &Curve,
-    f: impl Fn(f64) -> Result<f64, String>,
+    f: impl Fn(f64) -> Result<f64, E>,
 ) -> CaseResult {
     curve_record_tol(case, quantity, reference, f, TOL_CURVE)
 }
 
 /// [`curve_record`] with tolerance `tol`.
-fn curve_record_tol(
+fn curve_record_tol<E: std::fmt::Display>(
     case: &str,
     quantity: &str,
     reference: &Curve,
-    f: impl Fn(f64) -> Result<f64, String>,
+    f: impl Fn(f64) -> Result<f64, E>,
     tol: f64,
 ) -> CaseResult {
     let scale = reference
@@ -315,7 +316,7 @@ fn curve_record_tol(
 /// Oblique impact of test 4 at `angle_deg` from the normal: (tangential restitution v_t'/v_t,
 /// paper spin -omega_y' (rad/s), contact-point rebound angle atan((v_x' - R omega_y') / v_z')
 /// (deg)).
-fn test4_impact(angle_deg: f64) -> Result<(f64, f64, f64), String> {
+fn test4_impact(angle_deg: f64) -> Result<(f64, f64, f64), ValidationError> {
     let r = 2.5e-3;
     let th = angle_deg.to_radians();
     let v = DVec3::new(3.9 * th.sin(), 0.0, -3.9 * th.cos());
@@ -415,7 +416,7 @@ pub fn test6() -> Vec<CaseResult> {
         return vec![failed(case, "beta", "reference block missing", TOL_CURVE)];
     };
     let (r, vn, mu, e) = (0.1, 0.2, 0.4, 0.5);
-    let beta = |m: Material, x: f64| -> Result<f64, String> {
+    let beta = |m: Material, x: f64| -> Result<f64, ValidationError> {
         let vc = 3.5 * mu * (1.0 + e) * vn / x;
         let w0 = DVec3::new(0.0, -vc / r, 0.0);
         let law = ContactLaw::hertz_mindlin(e, mu);
@@ -423,15 +424,16 @@ pub fn test6() -> Vec<CaseResult> {
         let vc_after = o.velocity_m_s[0].x - r * o.angular_velocity_rad_s[0].y;
         Ok(-vc_after / vc)
     };
+    let not_computed = ValidationError::Case("abscissa not computed".into());
     let mut out = Vec::new();
     for (name, m) in [("Al alloy", al_alloy()), ("nylon", nylon())] {
-        let computed: Vec<(f64, Result<f64, String>)> =
+        let computed: Vec<(f64, Result<f64, ValidationError>)> =
             block.points.iter().map(|&(x, _)| (x, beta(m, x))).collect();
-        let lookup = |x: f64| -> Result<f64, String> {
+        let lookup = |x: f64| -> Result<f64, &ValidationError> {
             computed
                 .iter()
                 .find(|c| c.0 == x)
-                .map_or_else(|| Err("abscissa not computed".into()), |c| c.1.clone())
+                .map_or(Err(&not_computed), |c| c.1.as_ref().copied())
         };
         let sliding = Curve {
             name: "rigid-body gross sliding".into(),
@@ -474,7 +476,7 @@ pub fn test7() -> Vec<CaseResult> {
             case,
             &format!("{name}: final vs initial spin"),
             curve,
-            |x| {
+            |x| -> Result<f64, ValidationError> {
                 let law = ContactLaw::hertz_mindlin(0.5, 0.4);
                 let o = run(&pair(
                     m,
