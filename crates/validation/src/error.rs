@@ -22,6 +22,9 @@ pub enum ValidationError {
     /// The soil crate (deposit preparation, contact stiffness) failed.
     #[error(transparent)]
     Soil(#[from] SoilError),
+    /// The thread pool a determinism run asked for could not be built.
+    #[error("cannot build the thread pool: {0}")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
     /// The case's own check failed (no steady state, a non-finite result, ...).
     #[error("{0}")]
     Case(String),

@@ -125,7 +125,7 @@ fn pair(m: Material, law: ContactLaw, r: f64, v: f64, w0: DVec3, w1: DVec3) -> I
 }
 
 fn run(imp: &Impact) -> Result<Outcome, ValidationError> {
-    Ok(imp.run(2_000_000)?)
+    imp.run(2_000_000)
 }
 
 fn failed(case: &str, quantity: &str, err: impl std::fmt::Display, tol: f64) -> CaseResult {

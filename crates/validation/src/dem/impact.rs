@@ -1,9 +1,9 @@
 //! A two-body impact runner shared by the Chung-Ooi and closed-form cases.
 
 use quicksand_dem::DVec3;
-use quicksand_dem::{
-    ContactLaw, DemConfig, DemError, Material, PairContactLaw, ParticleSpec, System, Wall,
-};
+use quicksand_dem::{ContactLaw, DemConfig, Material, PairContactLaw, ParticleSpec, System, Wall};
+
+use crate::ValidationError;
 
 /// What happened during one impact.
 #[derive(Debug, Clone)]
@@ -36,7 +36,7 @@ pub struct Impact {
 
 impl Impact {
     /// Runs the impact; fails if the contact has not ended within `max_steps`.
-    pub fn run(&self, max_steps: usize) -> Result<Outcome, DemError> {
+    pub fn run(&self, max_steps: usize) -> Result<Outcome, ValidationError> {
         let r_max = self.bodies.iter().fold(0.0f64, |a, b| a.max(b.radius_m));
         let length = 20.0 * r_max;
         let mut cfg = DemConfig::new(length, length, self.time_step_s, 0.1 * r_max);
@@ -74,9 +74,7 @@ impl Impact {
         let dt = self.time_step_s;
         let mut prev = overlap(&sys);
         if prev > 0.0 {
-            return Err(DemError::InvalidRequest(
-                "bodies overlap at the start".into(),
-            ));
+            return Err(ValidationError::Case("bodies overlap at the start".into()));
         }
         let (mut t_start, mut t_end) = (None, None);
         let (mut max_overlap, mut max_force) = (0.0f64, 0.0f64);
@@ -98,7 +96,7 @@ impl Impact {
             prev = d;
         }
         let (Some(t0), Some(t1)) = (t_start, t_end) else {
-            return Err(DemError::InvalidRequest(format!(
+            return Err(ValidationError::Case(format!(
                 "contact did not end within {max_steps} steps"
             )));
         };

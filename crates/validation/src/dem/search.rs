@@ -7,6 +7,7 @@ use quicksand_dem::{
 };
 
 use crate::report::CaseResult;
+use crate::ValidationError;
 
 fn material() -> Material {
     Material {
@@ -254,11 +255,10 @@ pub fn run_with_threads(
     threads: usize,
     steps: usize,
     periodic_z: bool,
-) -> Result<Vec<u64>, DemError> {
+) -> Result<Vec<u64>, ValidationError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .build()
-        .map_err(|e| DemError::InvalidRequest(e.to_string()))?;
+        .build()?;
     pool.install(|| {
         let mut sys = if periodic_z {
             periodic_cloud()?
