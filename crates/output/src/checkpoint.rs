@@ -8,7 +8,7 @@
 //! | 8 | magic `QSANDCKP` |
 //! | 4 | format version, u32 ([`FORMAT_VERSION`]) |
 //! | 2 + n | quicksand version: u16 length, UTF-8 |
-//! | 1 | kind of state: 1 fluid, 2 grains, 3 coupled |
+//! | 1 | kind of state: 1 fluid, 2 grains, 3 coupled, 4 shaking (coupled + the soil job's bytes) |
 //! | 8 + n | resolved scenario: u64 length, UTF-8 TOML |
 //! | 8 | payload length, u64 |
 //! | n | payload: the state, field by field |
@@ -167,7 +167,7 @@ pub enum State {
     /// A coupled run.
     Coupled(Box<CoupledSnapshot>),
     /// A shaking run: the coupled model and the soil job's measurement state (opaque bytes
-    /// encoded by `crate::run_shaking`).
+    /// encoded by `quicksand_run::shaking`).
     Shaking(Box<CoupledSnapshot>, Vec<u8>),
 }
 

@@ -17,14 +17,16 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use quicksand_output::atomic::write_atomic;
-use quicksand_output::checkpoint::{check_scenario, read_latest, CheckpointError, State};
+use quicksand_output::checkpoint::{check_scenario, read_latest, CheckpointError, Latest, State};
+use quicksand_scenario::sections::soil::ExcitationSpec;
 use quicksand_scenario::Scenario;
-use quicksand_sim::{FluidSummary, FLUID_STEPS_PER_COUPLING};
+use quicksand_sim::{CoupledModel, FluidSummary, FLUID_STEPS_PER_COUPLING};
 use serde::Serialize;
 
 use crate::checkpoints::{interrupted, list_checkpoints, write_state};
 use crate::control::{Progress, RunControl, WallClock};
 use crate::reporters::{due, CoupledSummaryCsv, FieldsVtk, GrainsCsv, Reporters};
+use crate::shaking::ShakingRun;
 use crate::RunError;
 
 pub use crate::reporters::coupled_summary::COUPLED_COLUMNS;
@@ -117,17 +119,8 @@ pub fn run_coupled_with(
     if control.resume {
         quicksand_output::atomic::remove_temporaries(out)?;
     }
-    // The resolved scenario names the grain file by its absolute path, so that it can be run
-    // again, or resumed, from the output folder.
     let mut scenario = scenario.clone();
-    if let Some(sh) = scenario.shaking.as_mut() {
-        if let quicksand_scenario::sections::soil::ExcitationSpec::Record { file, .. } =
-            &mut sh.excitation
-        {
-            let p = base_dir.join(&*file);
-            *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
-        }
-    }
+    absolute_record_path(&mut scenario, base_dir);
     let mut files = Vec::new();
     let had_deposit = scenario.deposit.is_some();
     let deposition = match had_deposit {
@@ -164,7 +157,7 @@ pub fn run_coupled_with(
         None => None,
     };
     let mut job = match &scenario.shaking {
-        Some(_) => Some(crate::shaking::ShakingRun::new(
+        Some(_) => Some(ShakingRun::new(
             scenario, origin, base_dir, &model, deposition,
         )?),
         None => None,
@@ -180,33 +173,9 @@ pub fn run_coupled_with(
     } else {
         None
     };
-    let start = if let Some(latest) = start {
-        if let Some(e) = &latest.skipped {
-            tracing::warn!("{e}; resuming from {}", latest.path.display());
-        }
-        let snap = match job.as_mut() {
-            Some(j) => {
-                let (snap, state) = latest.checkpoint.into_shaking(&latest.path)?;
-                j.restore_state(&state, &latest.path)?;
-                snap
-            }
-            None => latest.checkpoint.into_coupled(&latest.path)?,
-        };
-        model
-            .restore(&snap)
-            .map_err(|e| CheckpointError::Mismatch {
-                path: latest.path.clone(),
-                context: "",
-                source: Box::new(e),
-            })?;
-        tracing::info!(
-            "resuming from {} at step {}",
-            latest.path.display(),
-            model.lattice().steps()
-        );
-        model.lattice().steps()
-    } else {
-        0
+    let start = match start {
+        Some(latest) => restore(latest, &mut model, job.as_mut())?,
+        None => 0,
     };
     write_atomic(&out.join("scenario.toml"), resolved.as_bytes())?;
     files.push("scenario.toml".to_string());
@@ -316,6 +285,51 @@ pub fn run_coupled_with(
     Ok(report)
 }
 
+/// Names a shaking record's file by its absolute path in the resolved scenario, so that the
+/// run can be run again, or resumed, from the output folder (the grain file is made absolute
+/// where the deposit is sorted out).
+fn absolute_record_path(scenario: &mut Scenario, base_dir: &Path) {
+    if let Some(sh) = scenario.shaking.as_mut() {
+        if let ExcitationSpec::Record { file, .. } = &mut sh.excitation {
+            let p = base_dir.join(&*file);
+            *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        }
+    }
+}
+
+/// Restores `model` (and the shaking `job`'s measurements) from the checkpoint `latest`;
+/// returns the fluid step the run continues from.
+fn restore(
+    latest: Latest,
+    model: &mut CoupledModel,
+    job: Option<&mut ShakingRun>,
+) -> Result<u64, RunError> {
+    if let Some(e) = &latest.skipped {
+        tracing::warn!("{e}; resuming from {}", latest.path.display());
+    }
+    let snap = match job {
+        Some(j) => {
+            let (snap, state) = latest.checkpoint.into_shaking(&latest.path)?;
+            j.restore_state(&state, &latest.path)?;
+            snap
+        }
+        None => latest.checkpoint.into_coupled(&latest.path)?,
+    };
+    model
+        .restore(&snap)
+        .map_err(|e| CheckpointError::Mismatch {
+            path: latest.path.clone(),
+            context: "",
+            source: Box::new(e),
+        })?;
+    tracing::info!(
+        "resuming from {} at step {}",
+        latest.path.display(),
+        model.lattice().steps()
+    );
+    Ok(model.lattice().steps())
+}
+
 /// The checkpoint a resumed coupled run continues from, which must belong to the scenario
 /// `resolved`. A run that prepared its deposit (`had_deposit`; also when resumed from the
 /// resolved scenario, which names that deposit's CSV) and was stopped before its first coupled
@@ -325,7 +339,7 @@ fn coupled_checkpoint(
     out: &Path,
     resolved: &str,
     had_deposit: bool,
-) -> Result<Option<quicksand_output::checkpoint::Latest>, RunError> {
+) -> Result<Option<Latest>, RunError> {
     match read_latest(out, None) {
         Err(CheckpointError::File { source, .. })
             if had_deposit && source.kind() == std::io::ErrorKind::NotFound =>
