@@ -441,29 +441,58 @@ impl DrawingBackend for Canvas<'_> {
     }
 }
 
-/// Tick labels for an axis spanning `(lo, hi)`: as many decimals as a fifth of the span needs
-/// (scientific notation for steps below 1e-4 or values from 1e6), and no "-0".
-fn ticks((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
+/// Labels plotters draws on an axis unless told otherwise (its mesh default).
+const LABELS: usize = 11;
+
+/// Tick labels for an axis spanning `(lo, hi)` on which plotters places at most `labels` labels:
+/// with as many decimals as the spacing of the ticks plotters actually draws there needs, and
+/// more until no two of them read the same (scientific notation, with as many digits, for
+/// spacings below 1e-4 or values from 1e6), and no "-0".
+fn ticks((lo, hi): (f64, f64), labels: usize) -> impl Fn(&f64) -> String {
     let step = (hi - lo).abs() / 5.0;
     let scientific = !(step >= 1e-4 && lo.abs().max(hi.abs()) < 1e6);
-    let decimals = if step > 0.0 && step.is_finite() {
-        (-step.log10()).ceil().clamp(0.0, 9.0) as usize
+    let points: Vec<f64> = if lo.is_finite() && hi.is_finite() && lo != hi {
+        RangedCoordf64::from(lo.min(hi)..lo.max(hi)).key_points(labels)
+    } else {
+        Vec::new()
+    };
+    let spacing = points
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(f64::INFINITY, f64::min);
+    let mut digits = if scientific {
+        2
+    } else if spacing.is_finite() && spacing > 0.0 {
+        (-spacing.log10() - 1e-9).ceil().clamp(0.0, 9.0) as usize
     } else {
         1
     };
-    move |v: &f64| {
-        if scientific {
-            return if *v == 0.0 {
-                "0".into()
-            } else {
-                format!("{v:.2e}")
-            };
-        }
-        let s = format!("{v:.decimals$}");
-        match s.strip_prefix('-') {
-            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
-            _ => s,
-        }
+    let distinct = |digits: usize| {
+        let texts: Vec<String> = points
+            .iter()
+            .map(|v| tick_text(*v, digits, scientific))
+            .collect();
+        texts.windows(2).all(|w| w[0] != w[1])
+    };
+    while digits < 9 && !distinct(digits) {
+        digits += 1;
+    }
+    move |v: &f64| tick_text(*v, digits, scientific)
+}
+
+/// `v` with `digits` decimals (of the mantissa, when `scientific`), without "-0".
+fn tick_text(v: f64, digits: usize, scientific: bool) -> String {
+    if scientific {
+        return if v == 0.0 {
+            "0".into()
+        } else {
+            format!("{v:.digits$e}")
+        };
+    }
+    let s = format!("{v:.digits$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
     }
 }
 
@@ -760,11 +789,13 @@ fn history(
         .x_label_area_size(48)
         .y_label_area_size(78)
         .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-    let (fx, fy) = (ticks(x_range), ticks(y_range));
+    let (fx, fy) = (ticks(x_range, LABELS), ticks(y_range, LABELS));
     chart
         .configure_mesh()
         .x_desc("time (s)")
         .y_desc(y_desc)
+        .x_labels(LABELS)
+        .y_labels(LABELS)
         .x_label_formatter(&fx)
         .y_label_formatter(&fy)
         .label_style((FONT, 15))
@@ -841,11 +872,12 @@ fn acceleration(root: &Area<'_>, data: &Data<'_>, recorder: &LayerRecorder) -> D
             .x_label_area_size(if last { axis_px } else { 0 })
             .y_label_area_size(78)
             .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-        let (fx, fy) = (ticks(x_range), ticks(y_range));
+        let (fx, fy) = (ticks(x_range, LABELS), ticks(y_range, 5));
         let mut mesh = chart.configure_mesh();
         mesh.y_desc("a (g)")
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
+            .x_labels(LABELS)
             .y_labels(5)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14));
@@ -881,7 +913,9 @@ fn stress_strain(root: &Area<'_>, data: &Data<'_>) -> Drawn {
     let small = rows > 3;
     for (area, k) in body.split_evenly((rows, cols)).iter().zip(shown) {
         let gamma = data.series(k, |l| l.shear_strain * 100.0);
-        let tau = data.series(k, |l| l.state.shear_stress_xz_pa / 1e3);
+        // The Love-Weber stress is compression positive; its xz component is minus the shear
+        // traction the soil above exerts in +x on the soil below, which rises with gamma.
+        let tau = data.series(k, |l| -l.state.shear_stress_xz_pa / 1e3);
         let pts: Vec<(f64, f64)> = gamma.iter().copied().zip(tau.iter().copied()).collect();
         let x_range = range(pts.iter().filter(|p| plottable(p.1)).map(|p| p.0), &[]);
         let y_range = range(pts.iter().filter(|p| plottable(p.0)).map(|p| p.1), &[]);
@@ -891,14 +925,15 @@ fn stress_strain(root: &Area<'_>, data: &Data<'_>) -> Drawn {
             .x_label_area_size(if small { 30 } else { 40 })
             .y_label_area_size(if small { 50 } else { 62 })
             .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
-        let (fx, fy) = (ticks(x_range), ticks(y_range));
+        let x_labels = if cols > 4 { 3 } else { 5 };
+        let (fx, fy) = (ticks(x_range, x_labels), ticks(y_range, 5));
         chart
             .configure_mesh()
-            .x_desc("γxz (%)")
+            .x_desc("γxz = ∂ux/∂z (%)")
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
-            .y_desc("τxz (kPa)")
-            .x_labels(if cols > 4 { 3 } else { 5 })
+            .y_desc("τxz (kPa, tension positive)")
+            .x_labels(x_labels)
             .y_labels(5)
             .label_style((FONT, if small { 11 } else { 13 }))
             .axis_desc_style((FONT, if small { 12 } else { 14 }))
@@ -985,7 +1020,7 @@ fn profiles(root: &Area<'_>, data: &Data<'_>, times_s: &[f64]) -> Drawn {
             .collect();
         let include: &[f64] = if ratio { &[0.0, 1.0] } else { &[0.0] };
         let x_range = limited(range(values.iter().flatten().copied(), include), limits);
-        let (fx, fy) = (ticks(x_range), ticks(y_range));
+        let (fx, fy) = (ticks(x_range, LABELS), ticks(y_range, LABELS));
         let mut chart = ChartBuilder::on(area)
             .margin(12)
             .x_label_area_size(48)
@@ -995,6 +1030,8 @@ fn profiles(root: &Area<'_>, data: &Data<'_>, times_s: &[f64]) -> Drawn {
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc.as_str())
+            .x_labels(LABELS)
+            .y_labels(LABELS)
             .x_label_formatter(&fx)
             .y_label_formatter(&|v| fy(&-v))
             .label_style((FONT, 15))
@@ -1085,13 +1122,39 @@ mod tests {
     }
 
     #[test]
+    fn tick_labels_never_repeat() {
+        // Spans from far below to far above a unit and offsets from zero to many spans: the
+        // labels of the ticks plotters draws (its own key points) are all different, as on the
+        // time axes of short records, where labels like "0.01 0.01 0.02" appeared.
+        let mut checked = 0;
+        for e in -5..=6 {
+            for m in [1.0, 1.3, 2.2, 3.7, 5.0, 7.9] {
+                let span = m * 10f64.powi(e);
+                for offset in [0.0, 0.25, 1.0, 3.1, 17.0] {
+                    for labels in [3, 5, LABELS] {
+                        let (lo, hi) = (offset * span, offset * span + span);
+                        let f = ticks((lo, hi), labels);
+                        let points = RangedCoordf64::from(lo..hi).key_points(labels);
+                        let texts: Vec<String> = points.iter().map(|v| f(v)).collect();
+                        let mut unique = texts.clone();
+                        unique.dedup();
+                        assert_eq!(unique, texts, "span {span:e} from {lo:e}, {labels} labels");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 12 * 6 * 5 * 3);
+    }
+
+    #[test]
     fn tick_labels() {
-        let f = ticks((-0.5, 0.5));
+        let f = ticks((-0.5, 0.5), 5);
         assert_eq!(f(&-0.0), "0.0");
         assert_eq!(f(&-0.2), "-0.2");
-        assert_eq!(ticks((0.0, 400.0))(&200.0), "200");
-        assert_eq!(ticks((0.0, 1e-6))(&5e-7), "5.00e-7");
-        assert_eq!(ticks((0.0, 1e7))(&0.0), "0");
+        assert_eq!(ticks((0.0, 400.0), 5)(&200.0), "200");
+        assert_eq!(ticks((0.0, 1e-6), 5)(&5e-7), "5.00e-7");
+        assert_eq!(ticks((0.0, 1e7), 5)(&0.0), "0");
     }
 
     #[test]

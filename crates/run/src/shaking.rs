@@ -127,11 +127,16 @@ impl ShakingRun {
         )
         .map_err(|e| soil_err("shaking", e))?;
         let profile_times_s = if sh.profile_times_s.is_empty() {
-            vec![
-                0.0,
-                duration,
-                (scenario.run.steps as f64 * units.dt_s - job.shaking_start_s()).max(duration),
-            ]
+            // The start and end of the shaking, and the end of the run unless the run ends
+            // with the shaking (a dissipation under 5 % of the shaking's duration would draw a
+            // second profile indistinguishable from the end of shaking).
+            let end_s =
+                (scenario.run.steps as f64 * units.dt_s - job.shaking_start_s()).max(duration);
+            let mut times = vec![0.0, duration];
+            if end_s - duration > 0.05 * duration {
+                times.push(end_s);
+            }
+            times
         } else {
             sh.profile_times_s.clone()
         };

@@ -341,7 +341,9 @@ pub(super) fn shaking() -> Field {
                 Kind::NumberList(Range::NonNegative),
                 "s",
                 Presence::Default("start, end of shaking, end of run"),
-                "times after the start of the shaking of the depth profiles",
+                "times after the start of the shaking of the depth profiles; by default the end \
+                 of the run is left out when the run ends with the shaking (less than 5 % of \
+                 its duration later)",
             ),
             field(
                 "pore_pressure_window_s",
