@@ -1135,7 +1135,7 @@ mod tests {
                         let (lo, hi) = (offset * span, offset * span + span);
                         let f = ticks((lo, hi), labels);
                         let points = RangedCoordf64::from(lo..hi).key_points(labels);
-                        let texts: Vec<String> = points.iter().map(|v| f(v)).collect();
+                        let texts: Vec<String> = points.iter().map(&f).collect();
                         let mut unique = texts.clone();
                         unique.dedup();
                         assert_eq!(unique, texts, "span {span:e} from {lo:e}, {labels} labels");
