@@ -1,5 +1,8 @@
 //! The contact law of a pair of materials and its composer, which calls the sub-models in the
-//! order normal, damping, tangential, rolling (LAMMPS' `GranularModel::calculate_forces`).
+//! order normal, damping, tangential (LAMMPS' `GranularModel::calculate_forces`); the pair
+//! loops then call the rolling sub-model with the composer's normal force and stiffness, since
+//! it needs the spins and its own history, and one test of `law.rolling` there keeps the pair
+//! loop as fast as before the split (docs/performance.md).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -105,15 +108,6 @@ impl PairLaw {
     }
 }
 
-/// What the rolling sub-model needs beyond the pair kinematics: the relative angular velocity
-/// w_i - w_j (rad/s), the inverse rolling inertia 1 / I_r (1/(kg m^2)) that sets its dashpot,
-/// and the rolling spring moment on `i` (N m), the contact's rolling history.
-pub(crate) struct RollingInput<'a> {
-    pub w_rel: DVec3,
-    pub inv_ir: f64,
-    pub moment_n_m: &'a mut DVec3,
-}
-
 /// Result of one contact evaluation.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PairOutput {
@@ -121,15 +115,17 @@ pub(crate) struct PairOutput {
     pub force_i: DVec3,
     /// Tangential part of it (N).
     pub tangential_i: DVec3,
-    /// Rolling-resistance moment on `i` (N m), `None` without rolling resistance or input;
-    /// minus it acts on the partner.
-    pub rolling_moment_i: Option<DVec3>,
+    /// Normal force magnitude (N), >= 0 unless the law allows tension: the rolling model's
+    /// cap.
+    pub normal_force: f64,
+    /// Tangent normal stiffness dF_n/d(delta) (N/m): the rolling model's stiffness.
+    pub k_tangent: f64,
 }
 
 /// One contact: the normal elastic force, plus the dashpot and clamped at zero when the law
 /// forbids tension, then the tangential force (history in `spring_m`, see
-/// [`ResolvedTangential::response`]), then, given `rolling`, the rolling moment (see
-/// [`ResolvedRolling::response`]). `n` points from `i` to its partner, `overlap` (m) > 0,
+/// [`ResolvedTangential::response`]); the rolling moment ([`ResolvedRolling::response`]) is the
+/// caller's, from the returned normal force and stiffness. `n` points from `i` to its partner, `overlap` (m) > 0,
 /// `r_star` (m) and `m_star` (kg) are the effective radius and mass, `v_rel` (m/s) is the
 /// velocity of the partner's contact point relative to `i`'s, `dt` (s) the history increment.
 #[inline(always)]
@@ -143,7 +139,6 @@ pub(crate) fn pair_response(
     m_star: f64,
     v_rel: DVec3,
     spring_m: &mut DVec3,
-    rolling: Option<RollingInput<'_>>,
 ) -> PairOutput {
     let el = law.normal.response(overlap, r_star);
     let k_tan = el.stiffness_n_per_m;
@@ -163,15 +158,10 @@ pub(crate) fn pair_response(
         None => (-f_n * n, DVec3::ZERO),
         Some(f_t) => (f_t - f_n * n, f_t),
     };
-    let rolling_moment_i = match (&law.rolling, rolling) {
-        (Some(rl), Some(r)) => {
-            Some(rl.response(dt, n, k_tan, r_star, f_n, r.w_rel, r.inv_ir, r.moment_n_m))
-        }
-        _ => None,
-    };
     PairOutput {
         force_i,
         tangential_i,
-        rolling_moment_i,
+        normal_force: f_n,
+        k_tangent: k_tan,
     }
 }

@@ -28,7 +28,7 @@ pub use normal::NormalModel;
 pub use rolling::RollingModel;
 pub use tangential::TangentialModel;
 
-pub(crate) use law::{pair_response, PairLaw, RollingInput};
+pub(crate) use law::{pair_response, PairLaw};
 
 /// `Ok` for finite `v` > 0, else the range error of parameter `name`.
 fn positive(name: &'static str, v: f64) -> Result<(), DemError> {

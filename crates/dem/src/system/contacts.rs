@@ -63,7 +63,6 @@ impl System {
                             + p.radius_m[j] * p.angular_velocity_rad_s[j])
                             .cross(nrm),
                     &mut ht,
-                    None,
                 );
                 f(ContactInfo {
                     i,
@@ -101,7 +100,6 @@ impl System {
                     p.mass_kg[i],
                     vw - p.velocity_m_s[i] - (ri * p.angular_velocity_rad_s[i]).cross(nrm),
                     &mut ht,
-                    None,
                 );
                 f(ContactInfo {
                     i,

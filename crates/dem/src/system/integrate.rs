@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::{System, SERIAL_BELOW, WALL_BLOCK};
 use crate::boundary::Wall;
-use crate::contact::{pair_response, PairLaw, RollingInput};
+use crate::contact::{pair_response, PairLaw};
 
 impl System {
     /// One fused pass over fixed blocks of grains (block size independent of the thread count):
@@ -329,14 +329,6 @@ fn block_body(
                 let law = &ctx.laws[ctx.material[i] as usize * ctx.n_mat + wall.material as usize];
                 let wk = w[k];
                 let v_rel = vw - v[k] - (ri * wk).cross(nrm);
-                let rolling = match (&law.rolling, roll.as_deref_mut()) {
-                    (Some(_), Some(r)) => Some(RollingInput {
-                        w_rel: wk,
-                        inv_ir: 1.0 / (1.4 * ctx.mass[i] * ri * ri),
-                        moment_n_m: &mut r[he],
-                    }),
-                    _ => None,
-                };
                 let out = pair_response(
                     law,
                     ctx.hist_dt,
@@ -346,11 +338,20 @@ fn block_body(
                     ctx.mass[i],
                     v_rel,
                     &mut tang[he],
-                    rolling,
                 );
                 let mut t = ri * nrm.cross(out.tangential_i);
-                if let Some(m) = out.rolling_moment_i {
-                    t += m;
+                if let (Some(rl), Some(r)) = (&law.rolling, roll.as_deref_mut()) {
+                    let inv_ir = 1.0 / (1.4 * ctx.mass[i] * ri * ri);
+                    t += rl.response(
+                        ctx.hist_dt,
+                        nrm,
+                        out.k_tangent,
+                        ri,
+                        out.normal_force,
+                        wk,
+                        inv_ir,
+                        &mut r[he],
+                    );
                 }
                 fi += out.force_i;
                 ti += t;

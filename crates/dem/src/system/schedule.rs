@@ -5,7 +5,7 @@
 use glam::DVec3;
 
 use super::{System, SERIAL_BELOW};
-use crate::contact::{pair_response, PairLaw, RollingInput};
+use crate::contact::{pair_response, PairLaw};
 use crate::neighbour::PeriodicBox;
 
 impl System {
@@ -226,15 +226,6 @@ fn process_chunk<const WRAP: bool>(ctx: &KernelCtx, k: usize, s: MutSlices) {
             let m_star = 1.0 / (imi + imj);
             let wj = ctx.omega[j];
             let v_rel = ctx.velocity[j] - vi - (ri * wi + rj * wj).cross(nrm);
-            let rolling = if law.rolling.is_some() {
-                Some(RollingInput {
-                    w_rel: wi - wj,
-                    inv_ir: imi / (1.4 * ri * ri) + imj / (1.4 * rj * rj),
-                    moment_n_m: &mut roll[he],
-                })
-            } else {
-                None
-            };
             let out = pair_response(
                 law,
                 ctx.dt,
@@ -244,12 +235,22 @@ fn process_chunk<const WRAP: bool>(ctx: &KernelCtx, k: usize, s: MutSlices) {
                 m_star,
                 v_rel,
                 &mut tang[he],
-                rolling,
             );
             let tn = nrm.cross(out.tangential_i);
             let mut ti_c = ri * tn;
             let mut tj_c = rj * tn;
-            if let Some(m) = out.rolling_moment_i {
+            if let Some(rl) = &law.rolling {
+                let inv_ir = imi / (1.4 * ri * ri) + imj / (1.4 * rj * rj);
+                let m = rl.response(
+                    ctx.dt,
+                    nrm,
+                    out.k_tangent,
+                    r_star,
+                    out.normal_force,
+                    wi - wj,
+                    inv_ir,
+                    &mut roll[he],
+                );
                 ti_c += m;
                 tj_c -= m;
             }
