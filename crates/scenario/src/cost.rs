@@ -648,7 +648,25 @@ fn seconds_per_step(lat: &mut quicksand_lbm::LatticeD3Q15, steps: usize) -> f64 
 /// About one second of the production kernel: the bulk rate on a [`CALIBRATION_N`]^3 periodic
 /// box, the fixed cost of a step on a 4^3 box, and the rate of boundary cells on a 32^3 box
 /// walled on every face.
+///
+/// The result is kept for the process, per collision operator: a sweep checks many scenarios
+/// and calibrates once.
 fn calibrate(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
+    static DONE: std::sync::Mutex<Vec<(String, Throughput)>> = std::sync::Mutex::new(Vec::new());
+    let key = format!("{:?}", s.fluid.collision);
+    let done =
+        |d: &Vec<(String, Throughput)>| d.iter().find(|(k, _)| *k == key).map(|(_, t)| t.clone());
+    if let Some(t) = DONE.lock().ok().and_then(|d| done(&d)) {
+        return Some(t);
+    }
+    let t = calibrate_now(s, notes)?;
+    if let Ok(mut d) = DONE.lock() {
+        d.push((key, t.clone()));
+    }
+    Some(t)
+}
+
+fn calibrate_now(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
     use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
     let start = Instant::now();
     let build = |n: usize, face: FaceBoundary| {

@@ -14,6 +14,7 @@ pub mod grain_file;
 pub mod scenario;
 pub mod schema;
 pub mod sections;
+pub mod sweep;
 
 pub use error::ScenarioError;
 pub use scenario::{Scenario, DEFAULT_SCENARIO, FLUID_EXAMPLE};

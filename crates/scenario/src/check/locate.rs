@@ -6,9 +6,9 @@ use std::ops::Range as Span;
 use toml_edit::{ImDocument, Item, TableLike, Value};
 
 /// 1-based line and column, where known.
-pub(super) type LineCol = (Option<usize>, Option<usize>);
+pub(crate) type LineCol = (Option<usize>, Option<usize>);
 
-pub(super) fn line_col(text: &str, offset: usize) -> LineCol {
+pub(crate) fn line_col(text: &str, offset: usize) -> LineCol {
     let offset = offset.min(text.len());
     let before = text.get(..offset).unwrap_or(text);
     let line = before.matches('\n').count() + 1;

@@ -24,8 +24,9 @@ use crate::Scenario;
 use crate::ScenarioError;
 
 mod keys;
-mod locate;
+pub(crate) mod locate;
 mod rules;
+pub mod sweep;
 
 pub use keys::nearest;
 pub use rules::MAX_START_OVERLAP;
@@ -150,6 +151,24 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
             return report;
         }
     };
+    if let Some((key, _)) = doc.as_table().get_key_value(crate::sweep::SWEEP_SECTION) {
+        let (line, column) = match key.span() {
+            Some(s) => line_col(text, s.start),
+            None => (None, None),
+        };
+        report.problems.push(Finding {
+            file: origin.to_string(),
+            line,
+            column,
+            key: crate::sweep::SWEEP_SECTION.into(),
+            value: None,
+            message: "a [sweep] section makes this file a sweep of scenarios: check it with \
+                      `check::sweep::check_sweep_text` (as `quicksand check` and `quicksand run` \
+                      do)"
+            .into(),
+        });
+        return report;
+    }
     let mut w = Walker {
         text,
         origin,

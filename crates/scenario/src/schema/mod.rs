@@ -247,6 +247,161 @@ pub fn scenario_schema() -> Vec<Field> {
     ]
 }
 
+/// `[sweep]`: the keys a sweep varies (`crate::sweep`). Not a section of the scenario itself:
+/// each run's document is written without it.
+pub fn sweep_section() -> Field {
+    field(
+        crate::sweep::SWEEP_SECTION,
+        Kind::Table(vec![
+            field(
+                "mode",
+                Kind::Choice(&["grid", "zip"]),
+                "",
+                Presence::Default("\"grid\""),
+                "grid: every combination of the value lists, the first key varying slowest; \
+                 zip: the i-th values of all lists together (the lists of one length)",
+            ),
+            field(
+                "values",
+                Kind::Table(vec![]),
+                "",
+                Presence::Required,
+                "the swept keys: each key a dotted path of this document (quoted, \
+                 `\"deposit.seed\"`, or as nested keys; an array of tables by index, \
+                 `\"obstacle[0].radius_m\"`), each value the list of values it takes, of the \
+                 key's own type and range",
+            ),
+        ]),
+        "",
+        Presence::Default("none"),
+        "a sweep: the scenario is run once per combination of the listed values, each run in \
+         its own folder of the output folder (docs/user-guide.md, \"Sweeps\")",
+    )
+}
+
+/// One part of a dotted key path: a key name and, inside an array of tables, an index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyPart {
+    /// The key's name.
+    pub name: String,
+    /// The table of an array of tables (`obstacle[1]`: 1), 0-based.
+    pub index: Option<usize>,
+}
+
+/// Splits a dotted path (`fluid.tau`, `obstacle[1].radius_m`) into its parts; an empty part or
+/// a malformed index is an error (in words).
+pub fn parse_key_path(path: &str) -> Result<Vec<KeyPart>, String> {
+    let mut parts = Vec::new();
+    for raw in path.split('.') {
+        let (name, index) = match raw.split_once('[') {
+            Some((n, rest)) => match rest.strip_suffix(']').map(str::parse::<usize>) {
+                Some(Ok(i)) => (n, Some(i)),
+                _ => {
+                    return Err(format!(
+                        "`{raw}` in `{path}`: write an index of an array of tables as \
+                         `name[0]`"
+                    ))
+                }
+            },
+            None => (raw, None),
+        };
+        if name.is_empty() {
+            return Err(format!(
+                "`{path}` has an empty part: write a dotted key path such as `fluid.tau`"
+            ));
+        }
+        parts.push(KeyPart {
+            name: name.to_string(),
+            index,
+        });
+    }
+    Ok(parts)
+}
+
+/// The schema's field at `parts`, or why there is none (with the nearest valid path). Inside a
+/// table selected by a tag (`kind`), the tag and the keys of every variant are known here; which
+/// variant is chosen is checked with the whole document.
+pub fn find_key(parts: &[KeyPart]) -> Result<Field, String> {
+    let mut fields = scenario_schema();
+    let mut done = String::new();
+    for (i, part) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        let Some(f) = fields.iter().find(|f| f.name == part.name).cloned() else {
+            return Err(unknown_path(&done, &part.name, &fields));
+        };
+        let here = format!("{done}{}", part.name);
+        let kind = match (&f.kind, part.index) {
+            (Kind::TableArray(inner), Some(_)) => inner.as_ref().clone(),
+            (Kind::TableArray(_), None) if !last => {
+                return Err(format!(
+                    "`{here}` is an array of tables: name one of them by its index, e.g. \
+                     `{here}[0]`"
+                ))
+            }
+            (_, Some(_)) => {
+                return Err(format!(
+                    "`{here}` is not an array of tables and takes no index"
+                ))
+            }
+            (k, None) => k.clone(),
+        };
+        if last {
+            return Ok(f);
+        }
+        fields = match kind {
+            Kind::Table(inner) => inner,
+            Kind::Tagged { tag, variants } => {
+                let mut all = vec![field(tag, Kind::Text, "", Presence::Required, "")];
+                for v in variants {
+                    for vf in v.fields {
+                        if !all.iter().any(|a| a.name == vf.name) {
+                            all.push(vf);
+                        }
+                    }
+                }
+                all
+            }
+            other => {
+                return Err(format!(
+                    "`{here}` is a key of its own ({}), with no keys inside",
+                    other.describe()
+                ))
+            }
+        };
+        done = match part.index {
+            Some(j) => format!("{here}[{j}]."),
+            None => format!("{here}."),
+        };
+    }
+    Err("an empty key path".into())
+}
+
+/// The message of an unknown key `name` after the path `done`: the key of that name elsewhere
+/// in the schema, else the nearest at this level.
+fn unknown_path(done: &str, name: &str, fields: &[Field]) -> String {
+    let table = if done.is_empty() {
+        "at the top level of the scenario".to_string()
+    } else {
+        format!("in [{}]", done.trim_end_matches('.'))
+    };
+    let mut msg = format!("`{done}{name}` is not a key of the scenario: no `{name}` {table}");
+    let elsewhere: Vec<String> = key_rows()
+        .into_iter()
+        .filter(|r| r.path.rsplit(['.', ']']).next() == Some(name))
+        .map(|r| r.path.replace("[]", "[0]"))
+        .collect();
+    let names: Vec<&str> = fields.iter().map(|f| f.name).collect();
+    if !elsewhere.is_empty() {
+        let list: Vec<String> = elsewhere.iter().map(|p| format!("`{p}`")).collect();
+        msg.push_str(&format!("; did you mean {}?", list.join(" or ")));
+    } else if let Some(n) = crate::check::nearest(name, &names) {
+        msg.push_str(&format!("; did you mean `{done}{n}`?"));
+    } else if !names.is_empty() {
+        msg.push_str(&format!(" (allowed: {})", names.join(", ")));
+    }
+    msg
+}
+
 /// One row of the flattened reference: a key path with what it accepts.
 #[derive(Debug, Clone)]
 pub struct KeyRow {
@@ -338,7 +493,8 @@ pub fn reference_markdown() -> String {
          - a moving wall moves in its own plane (the normal velocity component is 0);\n\
          - a box obstacle has `max_m >= min_m` along every axis.\n\n",
     );
-    let schema = scenario_schema();
+    let mut schema = scenario_schema();
+    schema.push(sweep_section());
     for section in &schema {
         let header = match section.kind {
             Kind::TableArray(_) => format!("[[{}]]", section.name),
