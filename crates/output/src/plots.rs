@@ -43,8 +43,8 @@ pub const PLOT_FILES: [&str; 6] = [
 /// sigma'_v0) run off the top.
 const RATIO_AXIS_LIMITS: (f64, f64) = (-0.5, 2.0);
 /// Width of the legend column (px).
-const LEGEND_PX: u32 = 190;
-const FONT: &str = "sans-serif";
+pub(crate) const LEGEND_PX: u32 = 190;
+pub(crate) const FONT: &str = "sans-serif";
 const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Most layers given their own panel (acceleration, stress-strain) or legend entry; with more
@@ -245,7 +245,7 @@ impl DepthUnit {
 
 /// A drawing failure: the plotting library's error, kept as the source of
 /// [`OutputError::Draw`].
-struct DrawError(Box<dyn std::error::Error + Send + Sync>);
+pub(crate) struct DrawError(Box<dyn std::error::Error + Send + Sync>);
 
 impl<E: std::error::Error + Send + Sync + 'static> From<DrawingAreaErrorKind<E>> for DrawError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
@@ -253,8 +253,8 @@ impl<E: std::error::Error + Send + Sync + 'static> From<DrawingAreaErrorKind<E>>
     }
 }
 
-type Area<'b> = DrawingArea<Canvas<'b>, Shift>;
-type Drawn = Result<(), DrawError>;
+pub(crate) type Area<'b> = DrawingArea<Canvas<'b>, Shift>;
+pub(crate) type Drawn = Result<(), DrawError>;
 type Chart<'a, 'b> = ChartContext<'a, Canvas<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// The embedded font, parsed once; `None` if it cannot be read.
@@ -281,7 +281,7 @@ fn register_font() -> Result<&'static FontRef<'static>, String> {
 /// The bitmap backend with its own text drawing: glyphs placed at their side bearings with
 /// kerning and anti-aliased coverage (plotters 0.3.7's `ab_glyph` text drops the side bearings,
 /// which spaces letters unevenly).
-struct Canvas<'b> {
+pub(crate) struct Canvas<'b> {
     inner: BitMapBackend<'b>,
     font: &'static FontRef<'static>,
 }
@@ -443,13 +443,13 @@ impl DrawingBackend for Canvas<'_> {
 }
 
 /// Labels plotters draws on an axis unless told otherwise (its mesh default).
-const LABELS: usize = 11;
+pub(crate) const LABELS: usize = 11;
 
 /// Tick labels for an axis spanning `(lo, hi)` on which plotters places at most `labels` labels:
 /// with as many decimals as the spacing of the ticks plotters actually draws there needs, and
 /// more until no two of them read the same (scientific notation, with as many digits, for
 /// spacings below 1e-4 or values from 1e6), and no "-0".
-fn ticks((lo, hi): (f64, f64), labels: usize) -> impl Fn(&f64) -> String {
+pub(crate) fn ticks((lo, hi): (f64, f64), labels: usize) -> impl Fn(&f64) -> String {
     let step = (hi - lo).abs() / 5.0;
     let scientific = !(step >= 1e-4 && lo.abs().max(hi.abs()) < 1e6);
     let points: Vec<f64> = if lo.is_finite() && hi.is_finite() && lo != hi {
@@ -498,7 +498,7 @@ fn tick_text(v: f64, digits: usize, scientific: bool) -> String {
 }
 
 /// Draws a `width` x `height` figure with `draw`, encodes it as PNG and writes it atomically.
-fn render(
+pub(crate) fn render(
     path: &Path,
     width: u32,
     height: u32,
@@ -545,7 +545,7 @@ fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::Encod
 }
 
 /// Line colour `i` of `n`: a categorical palette up to ten, a dark-to-light ramp beyond.
-fn palette(i: usize, n: usize) -> RGBColor {
+pub(crate) fn palette(i: usize, n: usize) -> RGBColor {
     const TEN: [(u8, u8, u8); 10] = [
         (31, 119, 180),
         (255, 127, 14),
@@ -578,12 +578,12 @@ fn palette(i: usize, n: usize) -> RGBColor {
 }
 
 /// Whether `v` can be drawn: finite and small enough that axis arithmetic stays finite.
-fn plottable(v: f64) -> bool {
+pub(crate) fn plottable(v: f64) -> bool {
     v.is_finite() && v.abs() <= 1e300
 }
 
 /// The plottable range of `values`, widened to include `include`, padded by 5 % and never empty.
-fn range(values: impl IntoIterator<Item = f64>, include: &[f64]) -> (f64, f64) {
+pub(crate) fn range(values: impl IntoIterator<Item = f64>, include: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.into_iter().chain(include.iter().copied()) {
         if plottable(v) {
@@ -734,7 +734,7 @@ fn dashed_hline(
 }
 
 /// A legend column: a heading and one coloured line per entry.
-fn legend(area: &Area<'_>, heading: &str, entries: &[(String, RGBColor)]) -> Drawn {
+pub(crate) fn legend(area: &Area<'_>, heading: &str, entries: &[(String, RGBColor)]) -> Drawn {
     let (_, h) = area.dim_in_pixel();
     area.draw(&Text::new(heading.to_string(), (8, 14), (FONT, 15)))?;
     if entries.is_empty() {
@@ -758,7 +758,7 @@ fn legend(area: &Area<'_>, heading: &str, entries: &[(String, RGBColor)]) -> Dra
     Ok(())
 }
 
-fn title<'b>(root: &Area<'b>, text: &str) -> Result<Area<'b>, DrawError> {
+pub(crate) fn title<'b>(root: &Area<'b>, text: &str) -> Result<Area<'b>, DrawError> {
     Ok(root.titled(text, (FONT, 22))?)
 }
 

@@ -67,6 +67,26 @@ pub enum RunError {
         /// The soil crate's error (boxed: it is large).
         source: Box<quicksand_soil::SoilError>,
     },
+    /// A run of a sweep failed; the run's error is the source.
+    #[error("sweep run {folder}: {source}")]
+    SweepRun {
+        /// The run's folder in the sweep's output folder.
+        folder: String,
+        /// What went wrong in the run.
+        source: Box<RunError>,
+    },
+    /// `--resume` of a sweep whose file gives other runs than the ones in the folder.
+    #[error(
+        "cannot resume the sweep: {origin} gives other runs than {} saved in its folder (resume \
+         without a file to continue the saved sweep, or run the new one into another folder)",
+        .saved.display()
+    )]
+    SweepMismatch {
+        /// The sweep file given.
+        origin: String,
+        /// The sweep file saved in the output folder.
+        saved: PathBuf,
+    },
     /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
     #[error(
         "run interrupted {when}; checkpoint written to {}: continue with \

@@ -2,7 +2,8 @@
 //! ([`fluid`]), the coupled run ([`coupled`]) with the soil job's deposition ([`deposition`])
 //! and shaking ([`shaking`]) halves, each resumable from its checkpoints ([`checkpoints`]) and
 //! controlled as [`control`] says. What a run writes while it steps is a list of
-//! [`reporters`], one per output, each with its own interval.
+//! [`reporters`], one per output, each with its own interval. [`job`] picks the run of a
+//! scenario's kind; [`sweep`] runs every combination of a `[sweep]` and combines their results.
 //!
 //! The scenario is read, checked and assembled by `quicksand-scenario`; files are written by
 //! `quicksand-output`; the order of operations inside a step is `quicksand-sim`'s.
@@ -13,8 +14,10 @@ pub mod coupled;
 pub mod deposition;
 pub mod error;
 pub mod fluid;
+pub mod job;
 pub mod reporters;
 pub mod shaking;
+pub mod sweep;
 
 pub use control::{Progress, RunControl, Settling};
 pub use error::RunError;

@@ -1,0 +1,46 @@
+//! One scenario run of whatever kind it is: a deposition only (`run.stop_after =
+//! "deposition"` with `[deposit]`), a coupled run (`[grains]`, the soil job with `[deposit]` and
+//! `[shaking]`), or a fluid run. `quicksand run` and each run of a sweep ([`crate::sweep`]) go
+//! through [`run_scenario`].
+
+use std::path::Path;
+
+use quicksand_scenario::Scenario;
+
+use crate::control::{Progress, RunControl};
+use crate::coupled::{run_coupled_with, CoupledReport};
+use crate::deposition::{run_deposition, DepositionRun};
+use crate::fluid::{run_fluid_with, RunReport};
+use crate::RunError;
+
+/// The report of a finished run, by kind.
+#[derive(Debug, Clone)]
+pub enum Finished {
+    /// A deposition-only run.
+    Deposition(DepositionRun),
+    /// A coupled run (the soil job included).
+    Coupled(Box<CoupledReport>),
+    /// A fluid run.
+    Fluid(RunReport),
+}
+
+/// Runs `scenario` (checked, from the file `origin`) into the folder `out`, which must exist;
+/// grain and motion files named relative are read from `base_dir`. `control` resumes it from
+/// its newest checkpoint in `out` or stops it early.
+pub fn run_scenario(
+    scenario: &Scenario,
+    origin: &str,
+    base_dir: &Path,
+    out: &Path,
+    progress: Progress<'_>,
+    control: RunControl<'_>,
+) -> Result<Finished, RunError> {
+    if scenario.run.deposition_only() && scenario.deposit.is_some() {
+        return run_deposition(scenario, origin, out, control).map(Finished::Deposition);
+    }
+    if scenario.grains.is_some() {
+        return run_coupled_with(scenario, origin, base_dir, out, progress, control)
+            .map(|r| Finished::Coupled(Box::new(r)));
+    }
+    run_fluid_with(scenario, origin, out, progress, control).map(Finished::Fluid)
+}
