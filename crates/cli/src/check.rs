@@ -5,8 +5,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use quicksand_scenario::check::{check_file, check_text, CheckReport, Quantity};
+use quicksand_scenario::check::sweep::{check_sweep_text, SweepReport};
+use quicksand_scenario::check::{check_file, check_text, CheckReport, Finding, Quantity};
 use quicksand_scenario::cost::{bytes_text, duration_text, ThroughputChoice};
+use quicksand_scenario::sweep::is_sweep;
 use quicksand_scenario::DEFAULT_SCENARIO;
 
 /// Exit status of a scenario with problems.
@@ -32,6 +34,13 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
     } else {
         ThroughputChoice::CachedOrCalibrate
     };
+    if let Some(p) = &a.scenario {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read scenario {}", p.display()))?;
+        if is_sweep(&text) {
+            return check_sweep(&a, &text, choice);
+        }
+    }
     let report = match &a.scenario {
         Some(p) => check_file(p, choice)?,
         None => check_text(DEFAULT_SCENARIO, "<embedded default>", choice),
@@ -59,30 +68,123 @@ fn exit_code(r: &CheckReport, strict: bool) -> ExitCode {
     }
 }
 
+/// `quicksand check` of a sweep: the section and every run's document, each run's cost and
+/// the total.
+fn check_sweep(a: &CheckArgs, text: &str, choice: ThroughputChoice) -> Result<ExitCode> {
+    let path = a.scenario.clone().unwrap_or_default();
+    let report = check_sweep_text(text, &path.display().to_string(), choice);
+    if let Some(p) = &a.json {
+        std::fs::write(p, serde_json::to_string_pretty(&report)?)
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    let runnable = report.runnable();
+    print_verdict(&report.file, &report.problems, &report.warnings, runnable);
+    if runnable {
+        let mut out = std::io::stdout().lock();
+        let _ = print_sweep(&mut out, &report);
+    }
+    Ok(if !runnable {
+        ExitCode::from(EXIT_INVALID)
+    } else if a.strict && !report.warnings.is_empty() {
+        ExitCode::from(EXIT_WARNINGS)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "sweep of {} runs ({} over {})",
+        r.runs.len(),
+        r.mode.map_or("grid", |m| m.name()),
+        r.keys.join(", ")
+    )?;
+    let wall = |w: Option<f64>| w.map_or_else(|| "unknown".to_string(), duration_text);
+    let width = r
+        .runs
+        .iter()
+        .map(|x| x.combination.folder.len())
+        .max()
+        .unwrap_or(0)
+        .max(6);
+    writeln!(
+        out,
+        "  {:<width$} {:>12} {:>12} {:>15} {:>12}",
+        "run", "fluid steps", "cell updates", "DEM grain-steps", "wall time"
+    )?;
+    for run in &r.runs {
+        let Some(c) = &run.report.cost else { continue };
+        writeln!(
+            out,
+            "  {:<width$} {:>12} {:>12.3e} {:>15.3e} {:>12}",
+            run.combination.folder,
+            c.steps,
+            c.cell_updates,
+            c.grain_steps,
+            wall(c.wall_s)
+        )?;
+    }
+    writeln!(
+        out,
+        "  {:<width$} {:>12} {:>12.3e} {:>15.3e} {:>12}",
+        "total",
+        "",
+        r.total_cell_updates,
+        r.total_grain_steps,
+        wall(r.total_wall_s)
+    )?;
+    if r.total_wall_s.is_none() {
+        writeln!(
+            out,
+            "  note: no wall-time estimate without a lattice throughput (run `quicksand bench \
+             lbm --save`, or check without --no-calibrate)"
+        )?;
+    }
+    if let Some(c) = r.runs.first().and_then(|x| x.report.cost.as_ref()) {
+        if let Some(t) = &c.throughput {
+            writeln!(
+                out,
+                "  throughput {:.1} MLUPS on {} thread{}, {}",
+                t.mlups,
+                t.threads,
+                if t.threads == 1 { "" } else { "s" },
+                t.source
+            )?;
+        }
+        for n in &c.notes {
+            writeln!(out, "  note: {n}")?;
+        }
+    }
+    Ok(())
+}
+
 /// Problems and warnings on stderr, one per line, then a one-line verdict.
 pub fn print_findings(r: &CheckReport) {
-    for p in &r.problems {
+    print_verdict(&r.file, &r.problems, &r.warnings, r.runnable());
+}
+
+fn print_verdict(file: &str, problems: &[Finding], warnings: &[Finding], runnable: bool) {
+    for p in problems {
         tracing::error!("{p}");
     }
-    for w in &r.warnings {
+    for w in warnings {
         tracing::warn!("{w}");
     }
-    let n = r.problems.len();
-    let verdict = if n > 0 {
+    let n = problems.len();
+    let verdict = if n > 0 || !runnable {
         format!(
-            "{}: not runnable, {n} problem{}",
-            r.file,
+            "{file}: not runnable, {n} problem{}",
             if n == 1 { "" } else { "s" }
         )
     } else {
         format!(
-            "{}: runnable, {} warning{}",
-            r.file,
-            r.warnings.len(),
-            if r.warnings.len() == 1 { "" } else { "s" }
+            "{file}: runnable, {} warning{}",
+            warnings.len(),
+            if warnings.len() == 1 { "" } else { "s" }
         )
     };
-    if n > 0 {
+    if n > 0 || !runnable {
         tracing::error!("{verdict}");
     } else {
         tracing::info!("{verdict}");

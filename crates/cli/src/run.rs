@@ -1,22 +1,25 @@
 //! `quicksand run`: check, then run, with a progress bar on a terminal and periodic log lines
 //! otherwise; the log is also written to `run.log` in the output folder. SIGINT and SIGTERM
 //! stop the run after the current step with a checkpoint (a second signal exits at once);
-//! `--resume DIR` continues it.
+//! `--resume DIR` continues it. A scenario with `[sweep]` runs every combination, each in its
+//! own folder of the output folder (`quicksand_run::sweep`), and resumes as a whole.
 
-use std::path::PathBuf;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use quicksand_run::coupled::run_coupled_with;
-use quicksand_run::deposition::run_deposition;
-use quicksand_run::fluid::run_fluid_with;
+use quicksand_run::job::{run_scenario, Finished};
+use quicksand_run::sweep::{run_sweep, SweepEvent, SWEEP_FILE};
 use quicksand_run::RunError;
 use quicksand_run::{RunControl, Settling};
-use quicksand_scenario::check::{check_file, check_text};
+use quicksand_scenario::check::sweep::check_sweep_text;
+use quicksand_scenario::check::{check_file, check_text, Finding, Quantity};
 use quicksand_scenario::cost::{duration_text, ThroughputChoice};
-use quicksand_scenario::DEFAULT_SCENARIO;
+use quicksand_scenario::sweep::is_sweep;
+use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
 
 use crate::check::quantity_rows;
 use crate::log::{self, Verbosity, PROGRESS};
@@ -50,13 +53,144 @@ fn handle_signals() -> Result<()> {
     Ok(())
 }
 
+/// What a run shows while it goes: a progress bar on a terminal (a spinner during a
+/// deposition), else a progress line every `every_s`; started anew for each run of a sweep.
+struct Watch {
+    bars: bool,
+    every_s: f64,
+    cells: f64,
+    bar: Option<indicatif::ProgressBar>,
+    spinner: Option<indicatif::ProgressBar>,
+    first: Option<(Instant, u64)>,
+    last: Instant,
+    last_bar: Instant,
+}
+
+impl Watch {
+    fn new(bars: bool, every_s: f64, cells: f64) -> Self {
+        Self {
+            bars,
+            every_s: every_s.max(0.0),
+            cells,
+            bar: None,
+            spinner: None,
+            first: None,
+            last: Instant::now(),
+            last_bar: Instant::now(),
+        }
+    }
+
+    /// For the next run of a sweep, of `cells` lattice cells.
+    fn restart(&mut self, cells: f64) {
+        log::finish_bar();
+        *self = Self::new(self.bars, self.every_s, cells);
+    }
+
+    fn settling(&mut self, st: &Settling) {
+        if !self.bars {
+            return;
+        }
+        let b = self
+            .spinner
+            .get_or_insert_with(|| log::start_spinner("deposition"));
+        b.set_message(format!(
+            "{:.4} s settled, kinetic energy ratio {:.1e} (to {:.0e}), unbalanced force {:.1e} \
+             (to {:.0e})",
+            st.settled_s,
+            st.kinetic_energy_ratio[0],
+            st.kinetic_energy_ratio[1],
+            st.unbalanced_force_ratio[0],
+            st.unbalanced_force_ratio[1]
+        ));
+    }
+
+    fn progress(&mut self, done: u64, total: u64) {
+        let (t0, d0) = *self.first.get_or_insert_with(|| (Instant::now(), done));
+        if self.bars && self.bar.is_none() {
+            log::finish_bar();
+            self.bar = Some(log::start_bar(total));
+        }
+        let rate = || done.saturating_sub(d0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+            // The rate twice a second: formatting it every step would cost more than tiny steps.
+            if self.last_bar.elapsed().as_secs_f64() >= 0.5 {
+                self.last_bar = Instant::now();
+                let rate = rate();
+                b.set_message(format!(
+                    "{rate:.0} steps/s, {:.1} MLUPS",
+                    rate * self.cells / 1e6
+                ));
+            }
+        }
+        if self.last.elapsed().as_secs_f64() < self.every_s || done == total || done == d0 {
+            return;
+        }
+        self.last = Instant::now();
+        let rate = rate();
+        tracing::info!(
+            target: PROGRESS,
+            "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
+            100.0 * done as f64 / total as f64,
+            rate * self.cells / 1e6,
+            duration_text(total.saturating_sub(done) as f64 / rate)
+        );
+    }
+}
+
+fn cells(sc: &Scenario) -> f64 {
+    sc.domain.cells.iter().product::<usize>() as f64
+}
+
+/// Creates (or, with `force` or `resume`, reuses) the output folder and opens its `run.log`.
+fn open_output(out: &Path, force: bool, resume: bool) -> Result<()> {
+    if out.exists() && !force && !resume {
+        bail!(
+            "output folder {} exists: choose another with --out, or pass --force to write into it",
+            out.display()
+        );
+    }
+    if out.exists() && !out.is_dir() {
+        bail!("output path {} exists and is not a folder", out.display());
+    }
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let log_path = out.join("run.log");
+    if resume {
+        log::append_file(&log_path)
+    } else {
+        log::open_file(&log_path)
+    }
+    .with_context(|| format!("cannot write {}", log_path.display()))
+}
+
+/// The folder relative file names of the scenario are read from: the scenario file's.
+fn base_dir(scenario: Option<&PathBuf>) -> PathBuf {
+    scenario
+        .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+        .unwrap_or_default()
+}
+
 pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     if let Some(dir) = &a.resume {
         if !dir.is_dir() {
             bail!("cannot resume: {} is not a run folder", dir.display());
         }
         a.out = dir.clone();
-        a.scenario.get_or_insert_with(|| dir.join("scenario.toml"));
+        let saved_sweep = dir.join(SWEEP_FILE);
+        let saved = if saved_sweep.is_file() {
+            saved_sweep
+        } else {
+            dir.join("scenario.toml")
+        };
+        a.scenario.get_or_insert(saved);
+    }
+    if let Some(p) = &a.scenario {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read scenario {}", p.display()))?;
+        if is_sweep(&text) {
+            return run_sweep_file(a, &text);
+        }
     }
     // The same checks as `quicksand check`, before touching the file system or allocating the
     // lattice. Only a cached benchmark is used for the estimate: no calibration delays a run.
@@ -74,26 +208,53 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     let (sc, _derived, warnings) = report.into_runnable()?;
     let out = &a.out;
     let resume = a.resume.is_some();
-    if out.exists() && !a.force && !resume {
+    if resume && out.join(SWEEP_FILE).is_file() {
         bail!(
-            "output folder {} exists: choose another with --out, or pass --force to write into it",
+            "cannot resume: {} holds a sweep; resume it without a scenario file, or with the \
+             sweep file",
             out.display()
         );
     }
-    if out.exists() && !out.is_dir() {
-        bail!("output path {} exists and is not a folder", out.display());
-    }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
-    let log_path = out.join("run.log");
-    if resume {
-        log::append_file(&log_path)
-    } else {
-        log::open_file(&log_path)
-    }
-    .with_context(|| format!("cannot write {}", log_path.display()))?;
+    open_output(out, a.force, resume)?;
     handle_signals()?;
     tracing::info!("quicksand {}: running {origin}", env!("CARGO_PKG_VERSION"));
+    log_scenario(&sc, &quantities, &warnings);
+    if let Some(w) = cost.as_ref().and_then(|c| c.wall_s) {
+        tracing::info!(
+            "expected wall time {} (from the cached benchmark)",
+            duration_text(w)
+        );
+    }
+    let watch = RefCell::new(Watch::new(
+        log::bar_possible(a.verbosity),
+        a.progress_every_s,
+        cells(&sc),
+    ));
+    let settling = |st: &Settling| watch.borrow_mut().settling(st);
+    let mut progress = |done: u64, total: u64| watch.borrow_mut().progress(done, total);
+    let control = RunControl {
+        resume,
+        stop: Some(&STOP),
+        settling: Some(&settling),
+    };
+    let base = base_dir(a.scenario.as_ref());
+    let report = match finished(run_scenario(
+        &sc,
+        &origin,
+        &base,
+        out,
+        &mut progress,
+        control,
+    ))? {
+        Ok(r) => r,
+        Err(code) => return Ok(code),
+    };
+    log_finished(&report);
+    tracing::info!("results in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn log_scenario(sc: &Scenario, quantities: &[Quantity], warnings: &[Finding]) {
     tracing::info!(
         "lattice {} x {} x {} cells, D3Q15 {}",
         sc.domain.cells[0],
@@ -101,155 +262,194 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         sc.domain.cells[2],
         sc.fluid.collision.name()
     );
-    for [n, s, l] in quantity_rows(&quantities) {
+    for [n, s, l] in quantity_rows(quantities) {
         tracing::info!("  {n:<38} {s:<24} {l}");
     }
+    for w in warnings {
+        tracing::warn!("{w}");
+    }
+}
+
+/// The lines a finished run logs, by kind.
+fn log_finished(report: &Finished) {
+    match report {
+        Finished::Deposition(r) => tracing::info!(
+            "done: deposit of {} grains in deposit.csv (reuse it as grains.file)",
+            r.grains
+        ),
+        Finished::Coupled(report) => {
+            let s = &report.final_state;
+            tracing::info!(
+                "done: {} fluid steps, {} grains ({} DEM sub-steps per 2 fluid steps), {:.3e} s \
+                 simulated, {:.1} s wall, {:.1} MLUPS while stepping",
+                s.step,
+                report.grains,
+                report.dem_sub_steps,
+                s.time_s,
+                report.wall_s,
+                report.mlups
+            );
+            tracing::info!(
+                "superficial velocity {:.4e} {:.4e} {:.4e} m/s, mass change {:.1e}",
+                s.superficial_velocity_m_s[0],
+                s.superficial_velocity_m_s[1],
+                s.superficial_velocity_m_s[2],
+                s.relative_mass_change
+            );
+        }
+        Finished::Fluid(report) => {
+            let s = &report.final_state;
+            tracing::info!(
+                "done: {} steps, {:.3e} s simulated, {:.1} s wall, {:.1} MLUPS",
+                s.step,
+                s.time_s,
+                report.wall_s,
+                report.mlups
+            );
+            tracing::info!(
+                "superficial velocity {:.4e} {:.4e} {:.4e} m/s, max Mach {:.4}, mass change \
+                 {:.1e}",
+                s.superficial_velocity_m_s[0],
+                s.superficial_velocity_m_s[1],
+                s.superficial_velocity_m_s[2],
+                s.max_mach,
+                s.relative_mass_change
+            );
+            if let Some(k) = report.darcy_permeability_m2 {
+                tracing::info!("Darcy permeability {k:.4e} m^2");
+            }
+        }
+    }
+}
+
+/// `quicksand run` of a sweep: every run checked first (all refused at once when one is
+/// invalid), then run one after another into their folders of the output folder.
+fn run_sweep_file(a: RunArgs, text: &str) -> Result<ExitCode> {
+    let path = a.scenario.clone().unwrap_or_default();
+    let report = check_sweep_text(
+        text,
+        &path.display().to_string(),
+        ThroughputChoice::CachedOnly,
+    );
+    let origin = report.file.clone();
+    let keys = report.keys.clone();
+    let mode = report.mode;
+    let total_wall = report.total_wall_s;
+    let warnings = report.warnings.clone();
+    let runs = report.into_runnable()?;
+    let out = &a.out;
+    let resume = a.resume.is_some();
+    if resume && !out.join(SWEEP_FILE).is_file() {
+        bail!(
+            "cannot resume: {} is not the folder of a sweep (it has no {SWEEP_FILE})",
+            out.display()
+        );
+    }
+    open_output(out, a.force, resume)?;
+    handle_signals()?;
+    tracing::info!(
+        "quicksand {}: running the sweep {origin}: {} runs ({} over {})",
+        env!("CARGO_PKG_VERSION"),
+        runs.len(),
+        mode.map_or("grid", |m| m.name()),
+        keys.join(", ")
+    );
     for w in &warnings {
         tracing::warn!("{w}");
     }
-    if let Some(w) = cost.as_ref().and_then(|c| c.wall_s) {
+    if let Some(w) = total_wall {
         tracing::info!(
-            "expected wall time {} (from the cached benchmark)",
+            "expected wall time of all runs {} (from the cached benchmark)",
             duration_text(w)
         );
     }
-    let bars = log::bar_possible(a.verbosity);
-    // A deposition shows a spinner (its length is not known ahead); the step bar starts with
-    // the first fluid step, and rates count from there (a resumed run starts part-way).
-    let spinner = std::cell::RefCell::new(None::<indicatif::ProgressBar>);
-    let settling = |st: &Settling| {
-        if !bars {
-            return;
-        }
-        let mut sp = spinner.borrow_mut();
-        let b = sp.get_or_insert_with(|| log::start_spinner("deposition"));
-        b.set_message(format!(
-            "{:.4} s settled, kinetic energy ratio {:.1e} (to {:.0e}), unbalanced force {:.1e} \
-             (to {:.0e})",
-            st.settled_s,
-            st.kinetic_energy_ratio[0],
-            st.kinetic_energy_ratio[1],
-            st.unbalanced_force_ratio[0],
-            st.unbalanced_force_ratio[1]
-        ));
-    };
-    let mut bar = None::<indicatif::ProgressBar>;
-    let mut first = None::<(Instant, u64)>;
-    let mut last = Instant::now();
-    let mut last_bar = Instant::now();
-    let cells = sc.domain.cells.iter().product::<usize>() as f64;
-    let every = a.progress_every_s.max(0.0);
-    let mut progress = |done: u64, total: u64| {
-        let (t0, d0) = *first.get_or_insert_with(|| (Instant::now(), done));
-        if bars && bar.is_none() {
-            log::finish_bar();
-            bar = Some(log::start_bar(total));
-        }
-        let rate = || (done - d0) as f64 / t0.elapsed().as_secs_f64().max(1e-9);
-        if let Some(b) = &bar {
-            b.set_position(done);
-            // The rate twice a second: formatting it every step would cost more than tiny steps.
-            if last_bar.elapsed().as_secs_f64() >= 0.5 {
-                last_bar = Instant::now();
-                let rate = rate();
-                b.set_message(format!(
-                    "{rate:.0} steps/s, {:.1} MLUPS",
-                    rate * cells / 1e6
-                ));
-            }
-        }
-        if last.elapsed().as_secs_f64() < every || done == total || done == d0 {
-            return;
-        }
-        last = Instant::now();
-        let rate = rate();
-        tracing::info!(
-            target: PROGRESS,
-            "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
-            100.0 * done as f64 / total as f64,
-            rate * cells / 1e6,
-            duration_text((total - done) as f64 / rate)
-        );
-    };
+    let total = runs.len();
+    let watch = RefCell::new(Watch::new(
+        log::bar_possible(a.verbosity),
+        a.progress_every_s,
+        0.0,
+    ));
+    let settling = |st: &Settling| watch.borrow_mut().settling(st);
+    let mut progress = |done: u64, total: u64| watch.borrow_mut().progress(done, total);
     let control = RunControl {
         resume,
         stop: Some(&STOP),
         settling: Some(&settling),
     };
-    if sc.run.deposition_only() && sc.deposit.is_some() {
-        let report = match finished(run_deposition(&sc, &origin, out, control))? {
-            Ok(r) => r,
-            Err(code) => return Ok(code),
-        };
-        tracing::info!(
-            "done: deposit of {} grains in deposit.csv (reuse it as grains.file); results in {}",
-            report.grains,
-            out.display()
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    if sc.grains.is_some() {
-        let base = a
-            .scenario
-            .as_ref()
-            .and_then(|p| p.parent().map(|d| d.to_path_buf()))
-            .unwrap_or_default();
-        let report = match finished(run_coupled_with(
-            &sc,
-            &origin,
-            &base,
-            out,
-            &mut progress,
-            control,
-        ))? {
-            Ok(r) => r,
-            Err(code) => return Ok(code),
-        };
-        let s = &report.final_state;
-        tracing::info!(
-            "done: {} fluid steps, {} grains ({} DEM sub-steps per 2 fluid steps), {:.3e} s \
-             simulated, {:.1} s wall, {:.1} MLUPS while stepping",
-            s.step,
-            report.grains,
-            report.dem_sub_steps,
-            s.time_s,
-            report.wall_s,
-            report.mlups
-        );
-        tracing::info!(
-            "superficial velocity {:.4e} {:.4e} {:.4e} m/s, mass change {:.1e}",
-            s.superficial_velocity_m_s[0],
-            s.superficial_velocity_m_s[1],
-            s.superficial_velocity_m_s[2],
-            s.relative_mass_change
-        );
-        tracing::info!("results in {}", out.display());
-        return Ok(ExitCode::SUCCESS);
-    }
-    let report = match finished(run_fluid_with(&sc, &origin, out, &mut progress, control))? {
+    let cells_of: Vec<f64> = runs.iter().map(|(_, s)| cells(s)).collect();
+    let mut events = |e: SweepEvent<'_>| match e {
+        SweepEvent::Skipped { run } => {
+            tracing::info!(
+                "run {}/{total} {}: finished before, skipped",
+                run.index + 1,
+                run.folder
+            )
+        }
+        SweepEvent::Starting { run, resumed } => {
+            watch.borrow_mut().restart(cells_of[run.index]);
+            let values: Vec<String> = run
+                .values
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect();
+            tracing::info!(
+                "run {}/{total} {}: {} ({})",
+                run.index + 1,
+                run.folder,
+                if resumed {
+                    "resuming from its checkpoint"
+                } else {
+                    "starting"
+                },
+                values.join(", ")
+            );
+        }
+        SweepEvent::Finished { run, report } => {
+            log::finish_bar();
+            tracing::info!("run {}/{total} {} finished:", run.index + 1, run.folder);
+            log_finished(report);
+        }
+    };
+    let base = base_dir(a.scenario.as_ref());
+    let outcome = match finished(run_sweep(
+        text,
+        &origin,
+        &runs,
+        &keys,
+        &base,
+        out,
+        &mut progress,
+        control,
+        &mut events,
+    ))? {
         Ok(r) => r,
         Err(code) => return Ok(code),
     };
-    let s = &report.final_state;
-    tracing::info!(
-        "done: {} steps, {:.3e} s simulated, {:.1} s wall, {:.1} MLUPS",
-        s.step,
-        s.time_s,
-        report.wall_s,
-        report.mlups
-    );
-    tracing::info!(
-        "superficial velocity {:.4e} {:.4e} {:.4e} m/s, max Mach {:.4}, mass change {:.1e}",
-        s.superficial_velocity_m_s[0],
-        s.superficial_velocity_m_s[1],
-        s.superficial_velocity_m_s[2],
-        s.max_mach,
-        s.relative_mass_change
-    );
-    if let Some(k) = report.darcy_permeability_m2 {
-        tracing::info!("Darcy permeability {k:.4e} m^2");
+    for c in &outcome.summary.curves {
+        match &c.fit {
+            Some(f) => tracing::info!(
+                "CSR = {:.4} N_L^-{:.4} by {} ({} runs{})",
+                f.a,
+                f.b,
+                c.criterion,
+                f.points,
+                f.r_squared
+                    .map(|r| format!(", R^2 {r:.3}"))
+                    .unwrap_or_default()
+            ),
+            None => tracing::info!(
+                "no CSR-N_L fit by {}: fewer than two distinct N_L",
+                c.criterion
+            ),
+        }
     }
-    tracing::info!("results in {}", out.display());
+    tracing::info!(
+        "done: {} runs ({} finished before); {} in {}",
+        outcome.runs,
+        outcome.skipped,
+        outcome.files.join(", "),
+        out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
