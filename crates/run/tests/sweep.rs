@@ -1,12 +1,14 @@
 //! A sweep of two tiny fluid runs: its folders, index and combined results; a stopped sweep
 //! resumed skips the finished run, resumes the interrupted one from its checkpoint and ends
-//! with the files of the sweep that never stopped; a folder of another sweep is refused.
+//! with the files of the sweep that never stopped; a folder of another sweep is refused; and
+//! docs/outputs.md names the sweep's files and summary keys.
 
 use std::cell::Cell;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use quicksand_run::sweep::results::CURVE_PLOT_FILE;
 use quicksand_run::sweep::{run_sweep, SweepEvent, SweepOutcome, INDEX_FILE, SWEEP_FILE};
 use quicksand_run::{RunControl, RunError};
 use quicksand_scenario::check::sweep::check_sweep_text;
@@ -205,6 +207,36 @@ fn a_sweep_of_two_runs_writes_its_folders_index_and_results() {
     .unwrap();
     assert_eq!(summary["runs"], 2);
     assert!(summary["curves"].as_array().unwrap().is_empty());
+    // docs/outputs.md names exactly these files and keys.
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/outputs.md"),
+    )
+    .unwrap();
+    let mut files: BTreeSet<String> = outcome.files.iter().cloned().collect();
+    files.extend(
+        [CURVE_PLOT_FILE, "run.log", "run_NNN_KEY=VALUE"]
+            .iter()
+            .map(|f| f.to_string()),
+    );
+    assert_eq!(names_under(&doc, "Sweeps: files"), files);
+    let keys: BTreeSet<String> = summary.as_object().unwrap().keys().cloned().collect();
+    assert_eq!(names_under(&doc, "`sweep_summary.json`"), keys);
+}
+
+/// The backticked first cells of the table under the heading that starts with `heading`.
+fn names_under(doc: &str, heading: &str) -> BTreeSet<String> {
+    let mut on = false;
+    let mut out = BTreeSet::new();
+    for line in doc.lines() {
+        if let Some(h) = line.strip_prefix("## ") {
+            on = h.starts_with(heading);
+            continue;
+        }
+        if let Some(rest) = line.strip_prefix("| `").filter(|_| on) {
+            out.insert(rest.split('`').next().unwrap().to_string());
+        }
+    }
+    out
 }
 
 #[test]
