@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use quicksand_run::job::{run_scenario, Finished};
-use quicksand_run::sweep::{run_sweep, SweepEvent, SWEEP_FILE};
+use quicksand_run::sweep::{run_sweep, same_sweep, SweepEvent, SWEEP_FILE};
 use quicksand_run::RunError;
 use quicksand_run::{RunControl, Settling};
 use quicksand_scenario::check::sweep::check_sweep_text;
@@ -344,6 +344,10 @@ fn run_sweep_file(a: RunArgs, text: &str) -> Result<ExitCode> {
             "cannot resume: {} is not the folder of a sweep (it has no {SWEEP_FILE})",
             out.display()
         );
+    }
+    if resume {
+        let combinations: Vec<_> = runs.iter().map(|(c, _)| c.clone()).collect();
+        same_sweep(out, &combinations, &origin)?;
     }
     open_output(out, a.force, resume)?;
     handle_signals()?;

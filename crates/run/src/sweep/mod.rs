@@ -209,8 +209,10 @@ pub fn run_sweep(
     })
 }
 
-/// Refuses to resume `out` unless its `sweep.toml` gives the same runs as `runs`.
-fn same_sweep(out: &Path, runs: &[Combination], origin: &str) -> Result<(), RunError> {
+/// Refuses to resume `out` unless its `sweep.toml` gives the same runs as `runs` (the same
+/// folders, values and documents), with [`RunError::SweepMismatch`]; `origin` is the sweep file
+/// `runs` come from. [`run_sweep`] checks this itself; a caller can ask before writing anything.
+pub fn same_sweep(out: &Path, runs: &[Combination], origin: &str) -> Result<(), RunError> {
     let path = out.join(SWEEP_FILE);
     let saved = std::fs::read_to_string(&path).map_err(|source| RunError::File {
         action: "cannot resume the sweep: cannot read",
