@@ -23,7 +23,7 @@
 //! run as one (`crate::check::sweep`).
 
 use serde::Serialize;
-use toml_edit::{ImDocument, Item, TableLike};
+use toml_edit::{ImDocument, TableLike};
 
 use crate::check::locate::line_col;
 use crate::check::{nearest, Finding};
@@ -106,6 +106,9 @@ pub fn is_sweep(text: &str) -> bool {
     ImDocument::parse(text).is_ok_and(|d| d.as_table().contains_key(SWEEP_SECTION))
 }
 
+/// A swept key as found: its raw key parts and the span of the key in the text.
+type Found = (Vec<String>, Option<std::ops::Range<usize>>);
+
 struct Reader<'a> {
     text: &'a str,
     origin: &'a str,
@@ -125,19 +128,15 @@ impl Reader<'_> {
         });
     }
 
-    /// The arrays under `table`, with their raw key parts, in document order.
-    fn lists<'t>(
-        &mut self,
-        table: &'t dyn TableLike,
-        raw: &[String],
-        out: &mut Vec<(Vec<String>, &'t Item, Option<std::ops::Range<usize>>)>,
-    ) {
+    /// The arrays under `table`: their raw key parts and the span of the key, in document
+    /// order.
+    fn lists(&mut self, table: &dyn TableLike, raw: &[String], out: &mut Vec<Found>) {
         for (name, item) in table.iter() {
             let span = table.get_key_value(name).and_then(|(k, _)| k.span());
             let mut parts = raw.to_vec();
             parts.push(name.to_string());
             if item.is_array() {
-                out.push((parts, item, span));
+                out.push((parts, span));
             } else if let Some(t) = item.as_table_like() {
                 self.lists(t, &parts, out);
             } else {
@@ -233,7 +232,7 @@ impl Sweep {
             }
         };
         let mut keys: Vec<SweptKey> = Vec::new();
-        for (raw, _, span) in found {
+        for (raw, span) in found {
             let path = raw.join(".");
             let key = format!("sweep.values.{path}");
             let parts = match parse_key_path(&path).and_then(|p| find_key(&p).map(|_| p)) {
