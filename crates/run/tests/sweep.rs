@@ -273,11 +273,15 @@ fn a_stopped_sweep_resumes_as_a_whole_to_the_files_of_one_that_never_stopped() {
 }
 
 #[test]
-fn a_folder_of_another_sweep_is_not_resumed() {
+fn a_folder_of_another_sweep_is_not_resumed_but_can_be_run_anew() {
     let dir = tempfile::tempdir().unwrap();
     sweep(SWEEP, dir.path(), false, None).0.unwrap();
     let other = SWEEP.replace("[2.0, 0.0, 0.0]]", "[3.0, 0.0, 0.0]]");
     let e = sweep(&other, dir.path(), true, None).0.unwrap_err();
     assert!(matches!(e, RunError::SweepMismatch { .. }), "{e}");
     assert!(e.to_string().contains("gives other runs than"), "{e}");
+    // Not resumed (`--force`), the other sweep runs every run anew in the same folder.
+    let (r, said) = sweep(&other, dir.path(), false, None);
+    r.unwrap();
+    assert_eq!(said, ["started 0", "finished 0", "started 1", "finished 1"]);
 }

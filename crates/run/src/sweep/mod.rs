@@ -128,7 +128,7 @@ pub fn index_text(runs: &[Combination], keys: &[String]) -> String {
 /// with their swept key paths `keys`, into `out`, which must exist; relative file names in the
 /// scenario are read from `base_dir`. With `control.resume` the folder must hold the same
 /// sweep (every run's document the same); finished runs are skipped and an interrupted one
-/// resumed. `progress` is called through each run's steps, `events` at each run's start and
+/// resumed. Without it every run starts from its beginning. `progress` is called through each run's steps, `events` at each run's start and
 /// end. A stop request ends the sweep after writing the current run's checkpoint, with
 /// [`RunError::Interrupted`] naming the sweep's folder.
 #[allow(clippy::too_many_arguments)]
@@ -154,7 +154,11 @@ pub fn run_sweep(
     let mut skipped = 0;
     for (run, scenario) in runs {
         let dir = out.join(&run.folder);
-        let state = run_state(&dir);
+        // A new sweep runs every run from its start, whatever an earlier one left (`--force`).
+        let state = match control.resume {
+            true => run_state(&dir),
+            false => RunState::New,
+        };
         if state == RunState::Finished {
             skipped += 1;
             events(SweepEvent::Skipped { run });
