@@ -1,7 +1,8 @@
 //! The PNG figure of a sweep of element tests: the cyclic stress ratio CSR against the number of
 //! cycles to liquefaction N_L on a logarithmic N axis, each run a point (the scatter over seeds
-//! at one CSR shows as points side by side) and each fitted curve CSR = a N^-b a line, in the
-//! style of [`crate::plots`] (the same canvas, embedded font and palette).
+//! at one CSR shows as points side by side) and each fitted curve CSR = a N^-b a line over the
+//! runs' range of N, in the style of [`crate::plots`] (the same canvas, embedded font and
+//! palette).
 
 use std::path::Path;
 
@@ -49,13 +50,16 @@ pub fn write_csr_n_plot(path: &Path, series: &[CurveSeries]) -> Result<(), Outpu
     // A decade either side of a single N, else a fifth of the span in log space.
     let pad = if hi > lo { (hi / lo).powf(0.2) } else { 10.0 };
     let x_range = (lo / pad, hi * pad);
+    // The curves over the runs' span of N (the whole axis for a single N), so that the axis
+    // scales to the data rather than to the curve's far ends.
+    let span = if hi > lo { (lo, hi) } else { x_range };
     let curves: Vec<Vec<(f64, f64)>> = series
         .iter()
         .map(|s| match s.fit {
             Some((a, b)) => (0..CURVE_POINTS)
                 .map(|i| {
                     let t = i as f64 / (CURVE_POINTS - 1) as f64;
-                    let n = x_range.0 * (x_range.1 / x_range.0).powf(t);
+                    let n = span.0 * (span.1 / span.0).powf(t);
                     (n, a * n.powf(-b))
                 })
                 .filter(|p| plottable(p.1))
@@ -73,6 +77,34 @@ pub fn write_csr_n_plot(path: &Path, series: &[CurveSeries]) -> Result<(), Outpu
     render(path, WIDTH_PX, HEIGHT_PX, |root| {
         draw(root, series, &curves, x_range, y_range)
     })
+}
+
+/// The values `m 10^k` (m of `mantissas`) within `(lo, hi)`; the labelled ones (mantissas 1, 2,
+/// 5) thinned to the decades when there would be more than [`LABELS`], and the range's ends
+/// when fewer than two fall inside.
+fn log_ticks((lo, hi): (f64, f64), mantissas: &[f64]) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    let mut v = Vec::new();
+    for k in lo.log10().floor() as i32..=hi.log10().ceil() as i32 {
+        for m in mantissas {
+            let x = m * 10f64.powi(k);
+            if x >= lo && x <= hi {
+                v.push(x);
+            }
+        }
+    }
+    if mantissas.len() > 3 {
+        return v;
+    }
+    if v.len() > LABELS {
+        v.retain(|x| (x.log10() - x.log10().round()).abs() < 1e-9);
+    }
+    if v.len() < 2 {
+        v = vec![lo, hi];
+    }
+    v
 }
 
 /// A tick label of the log axis: three significant digits, no trailing zeros.
@@ -106,7 +138,16 @@ fn draw(
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(78)
-        .build_cartesian_2d((x_range.0..x_range.1).log_scale(), y_range.0..y_range.1)?;
+        .build_cartesian_2d(
+            (x_range.0..x_range.1)
+                .log_scale()
+                .with_key_points(log_ticks(x_range, &[1.0, 2.0, 5.0]))
+                .with_light_points(log_ticks(
+                    x_range,
+                    &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+                )),
+            y_range.0..y_range.1,
+        )?;
     let fy = ticks(y_range, LABELS);
     chart
         .configure_mesh()
@@ -189,6 +230,19 @@ mod tests {
         }];
         let e = write_csr_n_plot(&path, &none).unwrap_err().to_string();
         assert!(e.contains("no run has a finite number"), "{e}");
+    }
+
+    #[test]
+    fn log_ticks_run_one_two_five_and_thin_to_decades() {
+        assert_eq!(
+            log_ticks((1.5, 60.0), &[1.0, 2.0, 5.0]),
+            [2.0, 5.0, 10.0, 20.0, 50.0]
+        );
+        let wide = log_ticks((0.5, 2e5), &[1.0, 2.0, 5.0]);
+        assert_eq!(wide.len(), 6);
+        assert!((wide[0] - 1.0).abs() < 1e-12 && (wide[5] - 1e5).abs() < 1e-6);
+        assert_eq!(log_ticks((3.0, 4.0), &[1.0, 2.0, 5.0]), [3.0, 4.0]);
+        assert!(log_ticks((0.0, 4.0), &[1.0]).is_empty());
     }
 
     #[test]
