@@ -242,10 +242,6 @@ impl Sweep {
                     continue;
                 }
             };
-            if parts[0].name == SWEEP_SECTION {
-                r.problem(span, &key, "a sweep cannot sweep its own section".into());
-                continue;
-            }
             if let Some(first) = keys.iter().find(|k| k.path == path) {
                 let msg = format!(
                     "`{path}` is swept twice (first on line {})",
