@@ -93,6 +93,25 @@ pub enum SoilError {
         /// Its threshold (-).
         unbalanced_threshold: f64,
     },
+    /// The servo-controlled consolidation of an element test did not reach its target within
+    /// the allowed simulated time.
+    #[error(
+        "specimen not consolidated after {time_s} s: platen stress {stress_pa} Pa (target \
+         {target_pa} Pa), unbalanced force ratio {unbalanced_ratio:e} (threshold \
+         {unbalanced_threshold:e}); raise the consolidation time or the servo rate"
+    )]
+    NotConsolidated {
+        /// Simulated consolidation time (s).
+        time_s: f64,
+        /// Platen stress reached (Pa).
+        stress_pa: f64,
+        /// Target stress (Pa).
+        target_pa: f64,
+        /// Final unbalanced-force ratio (-).
+        unbalanced_ratio: f64,
+        /// Its threshold (-).
+        unbalanced_threshold: f64,
+    },
     /// The coupled model failed during a run (unstable fluid, a grain moving too fast, ...).
     #[error("at fluid step {step}: {source}")]
     Model {

@@ -13,6 +13,7 @@ pub mod column;
 pub mod deposit;
 pub mod deposit_csv;
 pub mod effective_medium;
+pub mod element_test;
 pub mod error;
 pub mod excitation;
 pub mod gradation;
