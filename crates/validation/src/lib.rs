@@ -2,6 +2,7 @@
 //! reference and a tolerance justified by the literature.
 
 pub mod coupled;
+pub mod cyclic_simple_shear;
 pub mod dem;
 pub mod error;
 pub mod fluid;
@@ -19,6 +20,7 @@ pub fn all_cases() -> Vec<Case> {
     cases.extend(dem::cases());
     cases.extend(coupled::cases());
     cases.extend(oedometer::cases());
+    cases.extend(cyclic_simple_shear::cases());
     cases
 }
 

@@ -277,11 +277,10 @@ impl ShearCell {
         let t0 = sys.time_s();
         let mut u = 0.0;
         loop {
-            let mut stress = 0.0;
             let mut done = 0;
             while done < check_steps {
                 sys.ensure_forces();
-                stress = sys.wall_forces_n()[wall].z / area;
+                let stress = sys.wall_forces_n()[wall].z / area;
                 let height = top + u - base_level_m;
                 let error = ((target - stress) / target).clamp(-1.0, 1.0);
                 let v = -spec.consolidation_strain_rate_per_s * height * error;
@@ -303,6 +302,7 @@ impl ShearCell {
                 done += n;
             }
             sys.ensure_forces();
+            let stress = sys.wall_forces_n()[wall].z / area;
             let (_, unbalanced) = settle_ratios(&sys, d50_m);
             let error = (stress - target).abs() / target;
             let elapsed = sys.time_s() - t0;

@@ -503,6 +503,7 @@ impl CyclicSimpleShearTest {
             &self.samples,
             &self.spec,
             self.sigma_v0_pa,
+            self.cell.consolidated_stress_pa,
             self.cell.porosity,
             self.probe_modulus_pa,
             self.cell.free_grains,
@@ -624,8 +625,8 @@ mod run_tests {
         let cell = CellSpec::new(200.0, 2.0, 0.002);
         let mut spec = CyclicSimpleShearSpec::new(cell, 0.25, 0.3, 10.0);
         spec.samples_per_cycle = 40;
-        let mut test = CyclicSimpleShearTest::begin(prep.system, st.base_level_m, st.d50_m, &spec)
-            .unwrap();
+        let mut test =
+            CyclicSimpleShearTest::begin(prep.system, st.base_level_m, st.d50_m, &spec).unwrap();
         eprintln!(
             "begin {:?}: G {:.3e} tw {:.3e} s0 {:.1} n {:.3} H {:.4} dt {:.3e}",
             t.elapsed(),

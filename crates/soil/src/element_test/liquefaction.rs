@@ -28,6 +28,9 @@ pub struct CyclicSimpleShearSummary {
     pub n_cycles_liquefaction_strain: Option<f64>,
     /// The consolidation target (Pa).
     pub sigma_v0_target_pa: f64,
+    /// Platen stress when the consolidation ended and the layers were glued (Pa); the
+    /// stiffness probe and the settling after it move it slightly before the shearing.
+    pub consolidated_stress_pa: f64,
     /// r_u limit (-).
     pub pore_pressure_ratio_limit: f64,
     /// Double-amplitude strain limit (-).
@@ -57,6 +60,7 @@ pub(crate) fn summarise(
     samples: &[ShearSample],
     spec: &CyclicSimpleShearSpec,
     sigma_v0_pa: f64,
+    consolidated_stress_pa: f64,
     porosity: f64,
     probe_shear_modulus_pa: f64,
     free_grains: usize,
@@ -76,6 +80,7 @@ pub(crate) fn summarise(
             da_limit,
         ),
         sigma_v0_target_pa: spec.cell.sigma_v0_pa,
+        consolidated_stress_pa,
         pore_pressure_ratio_limit: ru_limit,
         double_amplitude_strain_limit: da_limit,
         period_s: spec.period_s,

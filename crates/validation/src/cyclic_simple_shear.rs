@@ -1,0 +1,237 @@
+//! The constant-volume cyclic simple shear test (`quicksand_soil::element_test`; issue 22)
+//! against the behaviour every laboratory and DEM study of loose sand reports.
+//!
+//! The specimen is the deposit of the embedded default column (400 grains of 0.9-1.1 mm,
+//! deposited submerged with friction 0.5, porosity about 0.44: loose and contractive) with its
+//! Hertz-Mindlin grains (E = 50 MPa, nu = 0.25, friction 0.5, restitution 0.5), consolidated
+//! without gravity to sigma'_v0 = 2 kPa (about the mid-depth stress of the default column), and
+//! sheared at constant volume under stress control. The quick case `css_constant_volume`
+//! shears at a large CSR = 0.2 with a period of [`QUICK_PERIOD_S`]; the long case
+//! `css_seed_curve` shears the 2,000-grain deposit of the same sand at CSR = 0.1, so that N_L
+//! is several cycles, and compares the pore-pressure growth with Seed, Martin & Lysmer (1976).
+//!
+//! Records of `css_constant_volume`:
+//! 1. **Consolidation**: the platen stress when the layers are glued against the target,
+//!    within 1 % (the servo is asked for 0.5 %; gluing the layers passes the wall's load to the
+//!    platen grains, and the residual unbalance of the quasi-static state, an unbalanced-force
+//!    ratio below 0.01, moves it by a few tenths of a per cent).
+//! 2. **Initial liquefaction reached**: the largest r_u against 1, tolerance 0.05 (passes when
+//!    r_u reaches the 0.95 of the stop criterion; r_u cannot exceed 1 since sigma'_v >= 0).
+//! 3. **N_L by r_u is finite** and within the cycle budget: N_L against half the budget,
+//!    tolerance 1 (passes for 0 <= N_L <= budget).
+//! 4. **r_u grows cycle by cycle**: r_u at the end of each full cycle (tau_t = 0; the residual
+//!    pore pressure of the cycle) before liquefaction; the largest fall from one cycle to the
+//!    next against 0, tolerance 0.05 (a loose sand's residual pore pressure never falls under
+//!    cycles of constant amplitude, Seed & Lee 1966, J. Soil Mech. Found. Div. 92(SM6):105;
+//!    0.05 is the scatter of the platen stress of a few hundred grains, a few per cent of
+//!    sigma'_v0 between records).
+//!
+//! Records of `css_seed_curve`:
+//! - r_u at N / N_L = 0.1, 0.2, ..., 0.9 against Seed, Martin & Lysmer (1976)'s curve
+//!   r_u = 1/2 + arcsin(2 (N / N_L)^(1/alpha) - 1) / pi with alpha = 0.7, tolerance 0.1 (the
+//!   issue's; Seed et al.'s own data for sands scatter over alpha = 0.6-1.0, about +-0.1 in
+//!   r_u at mid-range). r_u is taken as the residual value at each half cycle (tau_t = 0),
+//!   interpolated to the N / N_L points.
+
+use quicksand_dem::{ContactLaw, Material};
+use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
+use quicksand_soil::deposit::prepare;
+use quicksand_soil::element_test::{
+    element_system, half_cycle_pore_pressure, seed_pore_pressure_ratio, CellSpec,
+    CyclicSimpleShear, CyclicSimpleShearSpec, CyclicSimpleShearTest,
+};
+
+use crate::report::{Case, CaseResult};
+
+/// The cyclic simple shear cases, in the order `quicksand validate --list` prints them.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "css_constant_volume",
+            description: "constant-volume cyclic simple shear of the default deposit at CSR 0.2: \
+                          consolidation, r_u -> 0.95, finite N_L, r_u growing cycle by cycle",
+            run: css_constant_volume,
+            long: false,
+        },
+        Case {
+            name: "css_seed_curve",
+            description:
+                "constant-volume cyclic simple shear, 2,000 grains, CSR 0.1: r_u vs N/N_L \
+                          against Seed, Martin & Lysmer (1976), alpha 0.7",
+            run: css_seed_curve,
+            long: true,
+        },
+    ]
+}
+
+/// sigma'_v0 of both cases (Pa).
+pub const SIGMA_V0_PA: f64 = 2000.0;
+/// Loading period of the quick case (s).
+pub const QUICK_PERIOD_S: f64 = 0.1;
+/// CSR of the quick case.
+pub const QUICK_CSR: f64 = 0.12;
+/// Cycle budget of the quick case.
+const QUICK_MAX_CYCLES: f64 = 20.0;
+/// Cycle budget of the long case.
+const LONG_MAX_CYCLES: f64 = 60.0;
+
+/// The quick case.
+pub fn css_constant_volume() -> Vec<CaseResult> {
+    let case = "css_constant_volume";
+    match shear(400, QUICK_CSR, QUICK_PERIOD_S, QUICK_MAX_CYCLES, 1) {
+        Ok(r) => quick_records(case, &r),
+        Err(e) => vec![failed(case, &e.to_string())],
+    }
+}
+
+/// The long case.
+pub fn css_seed_curve() -> Vec<CaseResult> {
+    let case = "css_seed_curve";
+    match shear(2000, 0.1, QUICK_PERIOD_S, LONG_MAX_CYCLES, 1) {
+        Ok(r) => seed_records(case, &r),
+        Err(e) => vec![failed(case, &e.to_string())],
+    }
+}
+
+fn failed(case: &str, message: &str) -> CaseResult {
+    CaseResult::with_error(
+        case,
+        &format!("cyclic simple shear: {message}"),
+        f64::NAN,
+        0.0,
+        f64::INFINITY,
+        0.0,
+    )
+}
+
+/// Prepares the default column's deposit with `grains` grains and seed `seed`, and runs the
+/// test at `csr` with period `period_s` for at most `max_cycles`.
+pub fn shear(
+    grains: usize,
+    csr: f64,
+    period_s: f64,
+    max_cycles: f64,
+    seed: u64,
+) -> Result<CyclicSimpleShear, Box<dyn std::error::Error>> {
+    let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
+    let mut spec = scenario.deposit_spec("default.toml")?;
+    spec.grain_count = grains;
+    spec.seed = seed;
+    let g = scenario
+        .grains
+        .as_ref()
+        .ok_or("the default scenario has no [grains]")?;
+    let prepared = prepare(&spec)?;
+    let stats = prepared.stats;
+    let material = Material {
+        density_kg_m3: g.density_kg_m3,
+        youngs_modulus_pa: g.youngs_modulus_pa,
+        poisson_ratio: g.poisson_ratio,
+    };
+    let law = ContactLaw::hertz_mindlin(g.restitution, g.friction);
+    let sys = element_system(&prepared.deposit, material, law, 0.15)?;
+    let mut cell = CellSpec::new(SIGMA_V0_PA, 2.0, 0.002);
+    cell.stress_tolerance = 0.005;
+    let test_spec = CyclicSimpleShearSpec::new(cell, csr, period_s, max_cycles);
+    let test = CyclicSimpleShearTest::begin(sys, stats.base_level_m, stats.d50_m, &test_spec)?;
+    Ok(test.run_to_end()?)
+}
+
+fn quick_records(case: &str, r: &CyclicSimpleShear) -> Vec<CaseResult> {
+    let s = &r.summary;
+    let mut out = vec![
+        CaseResult::new(
+            case,
+            &format!(
+                "platen stress at the end of consolidation (Pa) vs the target (sigma'_v0 at \
+                 the start of shearing {:.1})",
+                s.sigma_v0_pa
+            ),
+            s.consolidated_stress_pa,
+            s.sigma_v0_target_pa,
+            0.01,
+        ),
+        CaseResult::new(
+            case,
+            &format!(
+                "largest r_u (n {:.3}, {} grains; stop: {:?})",
+                s.porosity, s.free_grains, s.stop_reason
+            ),
+            s.max_pore_pressure_ratio,
+            1.0,
+            0.05,
+        ),
+    ];
+    let budget = QUICK_MAX_CYCLES;
+    out.push(CaseResult::new(
+        case,
+        &format!(
+            "N_L by r_u >= 0.95 (cycles) in [0, {budget}] (N_L by strain {:?})",
+            s.n_cycles_liquefaction_strain
+        ),
+        s.n_cycles_liquefaction_ru.unwrap_or(f64::NAN),
+        0.5 * budget,
+        1.0,
+    ));
+    let n_l = s.n_cycles_liquefaction_ru.unwrap_or(f64::INFINITY);
+    let full: Vec<f64> = half_cycle_pore_pressure(&r.samples)
+        .into_iter()
+        .filter(|&(n, _)| n < n_l)
+        .map(|(_, ru)| ru)
+        .collect();
+    let drop = full.windows(2).map(|w| w[0] - w[1]).fold(0.0f64, f64::max);
+    out.push(CaseResult::new(
+        case,
+        &format!(
+            "largest fall of the residual r_u between half cycles ({} half cycles)",
+            full.len()
+        ),
+        drop,
+        0.0,
+        0.05,
+    ));
+    out
+}
+
+fn seed_records(case: &str, r: &CyclicSimpleShear) -> Vec<CaseResult> {
+    let s = &r.summary;
+    let Some(n_l) = s.n_cycles_liquefaction_ru else {
+        return vec![failed(
+            case,
+            &format!(
+                "r_u did not reach 0.95 in {} cycles (largest {:.3})",
+                s.cycles_run, s.max_pore_pressure_ratio
+            ),
+        )];
+    };
+    let half = half_cycle_pore_pressure(&r.samples);
+    let mut out = Vec::new();
+    for k in 1..=9 {
+        let x = 0.1 * k as f64;
+        let n = x * n_l;
+        let ru = interpolate(&half, n);
+        let reference = seed_pore_pressure_ratio(x, 0.7);
+        out.push(CaseResult::with_error(
+            case,
+            &format!("r_u at N/N_L = {x:.1} (N_L {n_l:.2}) vs Seed et al. 1976, alpha 0.7"),
+            ru,
+            reference,
+            (ru - reference).abs(),
+            0.1,
+        ));
+    }
+    out
+}
+
+/// Linear interpolation of (N, r_u) pairs at `n`, with r_u = 0 at N = 0.
+fn interpolate(points: &[(f64, f64)], n: f64) -> f64 {
+    let mut prev = (0.0, 0.0);
+    for &p in points {
+        if p.0 >= n {
+            let w = (n - prev.0) / (p.0 - prev.0);
+            return prev.1 + w * (p.1 - prev.1);
+        }
+        prev = p;
+    }
+    f64::NAN
+}

@@ -1,0 +1,15 @@
+//! The cyclic simple shear cases (`quicksand_validation::cyclic_simple_shear`), asserted record
+//! by record. The quick case shears 400 grains; the long one (`--ignored`) 2,000.
+
+use quicksand_validation::assert_case_passes;
+
+#[test]
+fn css_constant_volume() {
+    assert_case_passes("css_constant_volume");
+}
+
+#[test]
+#[ignore = "long: 2,000 grains sheared to liquefaction at CSR 0.1"]
+fn css_seed_curve() {
+    assert_case_passes("css_seed_curve");
+}
