@@ -1,7 +1,9 @@
 //! Models built from a scenario: the fluid model ([`fluid`]), the coupled fluid-grain model
-//! ([`coupled`]) and the soil crate's deposit, excitation and centrifuge types ([`soil`]).
+//! ([`coupled`]), the soil crate's deposit, excitation and centrifuge types ([`soil`]) and its
+//! element tests ([`element_test`]).
 
 pub mod coupled;
+pub mod element_test;
 pub mod fluid;
 pub mod soil;
 

@@ -11,7 +11,8 @@ use quicksand_soil::excitation::{read_acceleration_csv, read_at2, AccelerationRe
 use quicksand_soil::scaling::Centrifuge;
 
 use crate::grain_file::GrainRecord;
-use crate::sections::soil::ExcitationSpec;
+use crate::sections::grains::GrainsSection;
+use crate::sections::soil::{DepositSection, ExcitationSpec};
 use crate::Scenario;
 use crate::ScenarioError;
 
@@ -141,55 +142,71 @@ impl Scenario {
         };
         let [nx, ny, _] = self.domain.cells;
         let dx = self.derive(origin)?.0.units.dx_m;
-        let gravity = glam_len(g.gravity_m_s2);
-        // The linear stiffness is unused with a Hertz material; it must still be valid.
-        let k = normal_stiffness_for_overlap(1e-3, 1.0, 1e-2)
-            .map_err(|e| self.soil_err(origin, "deposit", e))?;
-        let mut s = DepositSpec::new(
-            nx as f64 * dx,
-            ny as f64 * dx,
-            d.gradation.clone(),
-            d.grains,
-            k,
-        );
-        s.seed = d.seed;
-        s.grain_density_kg_m3 = g.density_kg_m3;
-        s.hertz = Some(HertzMaterial {
-            youngs_modulus_pa: g.youngs_modulus_pa,
-            poisson_ratio: g.poisson_ratio,
-        });
-        s.restitution = g.restitution;
-        s.deposition_friction = d.friction;
-        s.gravity_m_s2 = gravity;
-        s.settling = match d.settling.as_str() {
-            "submerged" => Settling::Submerged {
-                fluid_density_kg_m3: self.fluid.density_kg_m3,
-            },
-            "dry" => Settling::Dry,
-            other => {
-                return Err(ScenarioError::Value {
-                    path: origin.to_string(),
-                    key: "deposit.settling".into(),
-                    value: format!("\"{other}\""),
-                    allowed: "\"submerged\", \"dry\"".into(),
-                })
-            }
-        };
-        if d.rough_base {
-            let sampler = d
-                .gradation
-                .sampler()
-                .map_err(|e| self.soil_err(origin, "deposit.gradation", e))?;
-            let (lo, hi) = sampler.diameter_range_m();
-            s.base = Base::Rough {
-                diameter_m: 0.5 * (lo + hi),
-                attempts: 2000,
-            };
-        }
-        s.max_void_ratio = d.max_void_ratio;
-        s.min_void_ratio = d.min_void_ratio;
-        Ok(s)
+        deposit_spec(
+            d,
+            g,
+            [nx as f64 * dx, ny as f64 * dx],
+            self.fluid.density_kg_m3,
+            origin,
+        )
     }
+}
+
+/// The deposit preparation spec of `[deposit]` in a periodic box of `box_m` = [L_x, L_y] (m),
+/// with the grain material of `[grains]` (Hertz-Mindlin), its gravity, and a submerged
+/// settling in a fluid of `fluid_density_kg_m3`.
+pub fn deposit_spec(
+    d: &DepositSection,
+    g: &GrainsSection,
+    box_m: [f64; 2],
+    fluid_density_kg_m3: f64,
+    origin: &str,
+) -> Result<DepositSpec, ScenarioError> {
+    let err = |key: &str, message: &dyn std::fmt::Display| ScenarioError::Scenario {
+        path: origin.to_string(),
+        message: format!("{key}: {message}"),
+    };
+    let gravity = glam_len(g.gravity_m_s2);
+    // The linear stiffness is unused with a Hertz material; it must still be valid.
+    let k = normal_stiffness_for_overlap(1e-3, 1.0, 1e-2).map_err(|e| err("deposit", &e))?;
+    let mut s = DepositSpec::new(box_m[0], box_m[1], d.gradation.clone(), d.grains, k);
+    s.seed = d.seed;
+    s.grain_density_kg_m3 = g.density_kg_m3;
+    s.hertz = Some(HertzMaterial {
+        youngs_modulus_pa: g.youngs_modulus_pa,
+        poisson_ratio: g.poisson_ratio,
+    });
+    s.restitution = g.restitution;
+    s.deposition_friction = d.friction;
+    s.gravity_m_s2 = gravity;
+    s.settling = match d.settling.as_str() {
+        "submerged" => Settling::Submerged {
+            fluid_density_kg_m3,
+        },
+        "dry" => Settling::Dry,
+        other => {
+            return Err(ScenarioError::Value {
+                path: origin.to_string(),
+                key: "deposit.settling".into(),
+                value: format!("\"{other}\""),
+                allowed: "\"submerged\", \"dry\"".into(),
+            })
+        }
+    };
+    if d.rough_base {
+        let sampler = d
+            .gradation
+            .sampler()
+            .map_err(|e| err("deposit.gradation", &e))?;
+        let (lo, hi) = sampler.diameter_range_m();
+        s.base = Base::Rough {
+            diameter_m: 0.5 * (lo + hi),
+            attempts: 2000,
+        };
+    }
+    s.max_void_ratio = d.max_void_ratio;
+    s.min_void_ratio = d.min_void_ratio;
+    Ok(s)
 }
 
 /// Porosity and coordination a `[deposit]` settles to, interpolated linearly in the deposition

@@ -20,12 +20,16 @@ use toml_edit::ImDocument;
 pub use crate::cost::{bench_cache_path, Quantity};
 use crate::cost::{estimate_cost, Cost, ThroughputChoice};
 use crate::schema::scenario_schema;
+use crate::sections::element_test::ElementTestScenario;
 use crate::Scenario;
 use crate::ScenarioError;
 
+mod element_test;
 mod keys;
 mod locate;
 mod rules;
+
+pub use element_test::MIN_CELL_DIAMETERS;
 
 pub use keys::nearest;
 pub use rules::MAX_START_OVERLAP;
@@ -89,12 +93,16 @@ pub struct CheckReport {
     /// Derived fluid quantities, when the scenario is valid.
     #[serde(skip)]
     pub derived: Option<DerivedFluid>,
+    /// The element-test scenario as read, when the document is a valid one (then `scenario`
+    /// and `derived` are absent).
+    #[serde(skip)]
+    pub element_test: Option<ElementTestScenario>,
 }
 
 impl CheckReport {
     /// `true` when the scenario can run.
     pub fn runnable(&self) -> bool {
-        self.problems.is_empty() && self.scenario.is_some()
+        self.problems.is_empty() && (self.scenario.is_some() || self.element_test.is_some())
     }
 
     /// The scenario and its derived quantities, or an [`ScenarioError::Invalid`] listing every
@@ -131,6 +139,7 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
         cost: None,
         scenario: None,
         derived: None,
+        element_test: None,
     };
     let doc = match ImDocument::parse(text) {
         Ok(d) => d,
@@ -150,6 +159,10 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
             return report;
         }
     };
+    if doc.as_table().contains_key("element_test") {
+        element_test::check_element_test(&doc, text, origin, &mut report);
+        return report;
+    }
     let mut w = Walker {
         text,
         origin,

@@ -8,9 +8,12 @@
 
 use std::fmt::Write as _;
 
+mod element_test;
 mod fluid;
 mod grains;
 mod soil;
+
+pub use element_test::element_test_schema;
 
 /// What values a numeric key accepts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -345,35 +348,49 @@ pub fn reference_markdown() -> String {
             _ => format!("[{}]", section.name),
         };
         let _ = writeln!(s, "## `{header}`\n\n{}.\n", capitalise(section.doc));
+        key_table(&mut s, section);
+    }
+    s.push_str(
+        "## Element tests\n\n\
+         A scenario with an `[element_test]` section is a DEM-only laboratory test of the \
+         prepared sand: it has `[element_test]`, `[grains]` (the material; its gravity acts \
+         during the deposition only) and `[deposit]` (the preparation; the cell's lateral size \
+         is `element_test.cell_length_m`, and a submerged deposition uses water's density, \
+         1000 kg/m^3), and no `[run]`, `[domain]` or `[fluid]`.\n\n",
+    );
+    key_table(&mut s, &element_test::element_test());
+    s
+}
+
+/// The reference table of one section's keys.
+fn key_table(s: &mut String, section: &Field) {
+    let _ = writeln!(
+        s,
+        "| key | when | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|---|"
+    );
+    let mut rows = Vec::new();
+    flatten_kind(&section.kind, section.name, None, &mut rows);
+    for r in rows {
         let _ = writeln!(
             s,
-            "| key | when | type | unit | default | allowed | meaning |\n|---|---|---|---|---|---|---|"
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
+            r.path,
+            r.when
+                .as_deref()
+                .map(|w| format!("`{w}`"))
+                .unwrap_or_default(),
+            r.kind,
+            r.unit,
+            if r.default.starts_with('{') || r.default.starts_with('[') {
+                format!("`{}`", r.default)
+            } else {
+                r.default
+            },
+            r.allowed.replace('|', "/"),
+            r.doc
         );
-        let mut rows = Vec::new();
-        flatten_kind(&section.kind, section.name, None, &mut rows);
-        for r in rows {
-            let _ = writeln!(
-                s,
-                "| `{}` | {} | {} | {} | {} | {} | {} |",
-                r.path,
-                r.when
-                    .as_deref()
-                    .map(|w| format!("`{w}`"))
-                    .unwrap_or_default(),
-                r.kind,
-                r.unit,
-                if r.default.starts_with('{') || r.default.starts_with('[') {
-                    format!("`{}`", r.default)
-                } else {
-                    r.default
-                },
-                r.allowed.replace('|', "/"),
-                r.doc
-            );
-        }
-        s.push('\n');
     }
-    s
+    s.push('\n');
 }
 
 fn capitalise(t: &str) -> String {
