@@ -11,10 +11,11 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use quicksand_run::coupled::run_coupled_with;
 use quicksand_run::deposition::run_deposition;
+use quicksand_run::element_test::run_element_test;
 use quicksand_run::fluid::run_fluid_with;
 use quicksand_run::RunError;
 use quicksand_run::{RunControl, Settling};
-use quicksand_scenario::check::{check_file, check_text};
+use quicksand_scenario::check::{check_file, check_text, CheckReport};
 use quicksand_scenario::cost::{duration_text, ThroughputChoice};
 use quicksand_scenario::DEFAULT_SCENARIO;
 
@@ -69,6 +70,9 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         ),
     };
     let origin = report.file.clone();
+    if report.runnable() && report.element_test.is_some() {
+        return run_element_test_scenario(&a, report);
+    }
     let quantities = report.quantities.clone();
     let cost = report.cost.clone();
     let (sc, _derived, warnings) = report.into_runnable()?;
@@ -249,6 +253,87 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     if let Some(k) = report.darcy_permeability_m2 {
         tracing::info!("Darcy permeability {k:.4e} m^2");
     }
+    tracing::info!("results in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs the element test of a checked element-test scenario: the output folder and the log as
+/// for every run, a progress bar over the records.
+fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCode> {
+    let origin = report.file.clone();
+    let Some(scenario) = report.element_test else {
+        bail!("{origin}: not an element-test scenario");
+    };
+    let out = &a.out;
+    let resume = a.resume.is_some();
+    if out.exists() && !a.force && !resume {
+        bail!(
+            "output folder {} exists: choose another with --out, or pass --force to write into it",
+            out.display()
+        );
+    }
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let log_path = out.join("run.log");
+    log::open_file(&log_path).with_context(|| format!("cannot write {}", log_path.display()))?;
+    handle_signals()?;
+    tracing::info!(
+        "quicksand {}: running {origin} (element test, DEM only)",
+        env!("CARGO_PKG_VERSION")
+    );
+    for w in &report.warnings {
+        tracing::warn!("{w}");
+    }
+    let bars = log::bar_possible(a.verbosity);
+    let mut bar = None::<indicatif::ProgressBar>;
+    let mut last = Instant::now();
+    let every = a.progress_every_s.max(0.0);
+    let mut progress = |done: u64, total: u64| {
+        if bars {
+            bar.get_or_insert_with(|| log::start_bar(total))
+                .set_position(done);
+        } else if last.elapsed().as_secs_f64() >= every {
+            last = Instant::now();
+            tracing::info!(target: PROGRESS, "record {done} of at most {total}");
+        }
+    };
+    let control = RunControl {
+        resume,
+        stop: Some(&STOP),
+        settling: None,
+    };
+    let r = match finished(run_element_test(
+        &scenario,
+        &origin,
+        out,
+        &mut progress,
+        control,
+    )) {
+        Ok(Ok(r)) => r,
+        Ok(Err(code)) => return Ok(code),
+        Err(e) => {
+            if let Some(RunError::Stopped { .. }) = e.downcast_ref::<RunError>() {
+                tracing::warn!("{e}");
+                return Ok(ExitCode::from(EXIT_INTERRUPTED));
+            }
+            return Err(e);
+        }
+    };
+    let s = &r.summary;
+    let cycles = |n: Option<f64>| n.map_or("not reached".to_string(), |n| format!("{n:.2}"));
+    tracing::info!(
+        "done: CSR {}, sigma'_v0 {:.1} Pa, porosity {:.3}: N_L {} by r_u >= {}, {} by \
+         double-amplitude strain >= {}; {} records in {:.1} s wall",
+        s.csr,
+        s.sigma_v0_pa,
+        s.porosity,
+        cycles(s.n_cycles_liquefaction_ru),
+        s.pore_pressure_ratio_limit,
+        cycles(s.n_cycles_liquefaction_strain),
+        s.double_amplitude_strain_limit,
+        r.records,
+        r.wall_s
+    );
     tracing::info!("results in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -25,6 +25,10 @@ use quicksand_soil::STANDARD_GRAVITY_M_S2;
 use crate::atomic::write_atomic;
 use crate::OutputError;
 
+mod element_test;
+
+pub use element_test::{write_cyclic_simple_shear_plots, CYCLIC_SIMPLE_SHEAR_PLOT_FILES};
+
 /// Width of every figure (px).
 pub const WIDTH_PX: u32 = 1000;
 /// Height of every figure (px), except `acceleration.png` (see [`acceleration_height_px`]).

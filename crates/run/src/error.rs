@@ -67,6 +67,32 @@ pub enum RunError {
         /// The soil crate's error (boxed: it is large).
         source: Box<quicksand_soil::SoilError>,
     },
+    /// A run kind that has no checkpoints was asked to resume.
+    #[error(
+        "{origin}: {what} cannot be resumed (it writes no checkpoints); start it again in a new \
+         folder"
+    )]
+    NotResumable {
+        /// The scenario file.
+        origin: String,
+        /// The run kind, in words.
+        what: &'static str,
+    },
+    /// A run without checkpoints was asked to stop (SIGINT, SIGTERM) and stopped after writing
+    /// its records so far.
+    #[error(
+        "{origin}: stopped {when}; the records so far are in {}; this run kind cannot be \
+         resumed",
+        .folder.display()
+    )]
+    Stopped {
+        /// The scenario file.
+        origin: String,
+        /// Where, in words.
+        when: String,
+        /// The output folder.
+        folder: PathBuf,
+    },
     /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
     #[error(
         "run interrupted {when}; checkpoint written to {}: continue with \

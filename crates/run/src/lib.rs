@@ -1,7 +1,7 @@
 //! The application layer: a scenario run from start to end, writing its results. The fluid run
 //! ([`fluid`]), the coupled run ([`coupled`]) with the soil job's deposition ([`deposition`])
 //! and shaking ([`shaking`]) halves, each resumable from its checkpoints ([`checkpoints`]) and
-//! controlled as [`control`] says. What a run writes while it steps is a list of
+//! controlled as [`control`] says; and the DEM-only element tests ([`element_test`]). What a run writes while it steps is a list of
 //! [`reporters`], one per output, each with its own interval.
 //!
 //! The scenario is read, checked and assembled by `quicksand-scenario`; files are written by
@@ -11,6 +11,7 @@ pub mod checkpoints;
 pub mod control;
 pub mod coupled;
 pub mod deposition;
+pub mod element_test;
 pub mod error;
 pub mod fluid;
 pub mod reporters;

@@ -7,7 +7,8 @@
 //! without gravity to sigma'_v0 = 2 kPa (about the mid-depth stress of the default column), and
 //! sheared at constant volume under stress control. The quick case `css_constant_volume`
 //! shears at a large CSR = 0.2 with a period of [`QUICK_PERIOD_S`]; the long case
-//! `css_seed_curve` shears the 2,000-grain deposit of the same sand at CSR = 0.1, so that N_L
+//! `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell) at
+//! CSR = 0.1, so that N_L
 //! is several cycles, and compares the pore-pressure growth with Seed, Martin & Lysmer (1976).
 //!
 //! Records of `css_constant_volume`:
@@ -72,13 +73,16 @@ pub const QUICK_PERIOD_S: f64 = 0.1;
 pub const QUICK_CSR: f64 = 0.12;
 /// Cycle budget of the quick case.
 const QUICK_MAX_CYCLES: f64 = 20.0;
+/// Side of the long case's square cell (m): 2,000 grains stand about 14 diameters high, as
+/// the quick case's 400 grains in 6 mm do (a tall narrow cell rings slowly under the servo).
+const LONG_CELL_M: f64 = 0.0134;
 /// Cycle budget of the long case.
 const LONG_MAX_CYCLES: f64 = 60.0;
 
 /// The quick case.
 pub fn css_constant_volume() -> Vec<CaseResult> {
     let case = "css_constant_volume";
-    match shear(400, QUICK_CSR, QUICK_PERIOD_S, QUICK_MAX_CYCLES, 1) {
+    match shear(400, None, QUICK_CSR, QUICK_PERIOD_S, QUICK_MAX_CYCLES, 1) {
         Ok(r) => quick_records(case, &r),
         Err(e) => vec![failed(case, &e.to_string())],
     }
@@ -87,7 +91,14 @@ pub fn css_constant_volume() -> Vec<CaseResult> {
 /// The long case.
 pub fn css_seed_curve() -> Vec<CaseResult> {
     let case = "css_seed_curve";
-    match shear(2000, 0.1, QUICK_PERIOD_S, LONG_MAX_CYCLES, 1) {
+    match shear(
+        2000,
+        Some(LONG_CELL_M),
+        0.1,
+        QUICK_PERIOD_S,
+        LONG_MAX_CYCLES,
+        1,
+    ) {
         Ok(r) => seed_records(case, &r),
         Err(e) => vec![failed(case, &e.to_string())],
     }
@@ -104,10 +115,12 @@ fn failed(case: &str, message: &str) -> CaseResult {
     )
 }
 
-/// Prepares the default column's deposit with `grains` grains and seed `seed`, and runs the
-/// test at `csr` with period `period_s` for at most `max_cycles`.
+/// Prepares the default column's deposit with `grains` grains and seed `seed` (in a square
+/// cell of side `cell_m`, the default column's 6 mm when `None`), and runs the test at `csr`
+/// with period `period_s` for at most `max_cycles`.
 pub fn shear(
     grains: usize,
+    cell_m: Option<f64>,
     csr: f64,
     period_s: f64,
     max_cycles: f64,
@@ -116,6 +129,10 @@ pub fn shear(
     let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
     let mut spec = scenario.deposit_spec("default.toml")?;
     spec.grain_count = grains;
+    if let Some(l) = cell_m {
+        spec.length_x_m = l;
+        spec.length_y_m = l;
+    }
     spec.seed = seed;
     let g = scenario
         .grains
