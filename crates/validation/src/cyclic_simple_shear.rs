@@ -7,8 +7,8 @@
 //! without gravity to sigma'_v0 = 2 kPa (about the mid-depth stress of the default column), and
 //! sheared at constant volume under stress control. The quick case `css_constant_volume`
 //! shears at a large CSR = 0.2 with a period of [`QUICK_PERIOD_S`]; the long case
-//! `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell) at
-//! CSR = 0.1, so that N_L
+//! `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell,
+//! deposited with friction 0.3: medium-loose, porosity about 0.425) at CSR = 0.1, so that N_L
 //! is several cycles, and compares the pore-pressure growth with Seed, Martin & Lysmer (1976).
 //!
 //! Records of `css_constant_volume`:
@@ -76,13 +76,28 @@ const QUICK_MAX_CYCLES: f64 = 20.0;
 /// Side of the long case's square cell (m): 2,000 grains stand about 14 diameters high, as
 /// the quick case's 400 grains in 6 mm do (a tall narrow cell rings slowly under the servo).
 const LONG_CELL_M: f64 = 0.0134;
+/// Deposition friction of the long case (-): a medium-loose packing (porosity about 0.425)
+/// that liquefies by cyclic mobility over several cycles, the behaviour of the sands of Seed
+/// et al. (1976); the default column's loose deposit (friction 0.5, n = 0.435) flows after a
+/// few cycles.
+const LONG_DEPOSITION_FRICTION: f64 = 0.3;
+/// Loading period of the long case (s): its taller, softer specimen needs more than 0.137 s.
+const LONG_PERIOD_S: f64 = 0.15;
 /// Cycle budget of the long case.
 const LONG_MAX_CYCLES: f64 = 60.0;
 
 /// The quick case.
 pub fn css_constant_volume() -> Vec<CaseResult> {
     let case = "css_constant_volume";
-    match shear(400, None, QUICK_CSR, QUICK_PERIOD_S, QUICK_MAX_CYCLES, 1) {
+    match shear(
+        400,
+        None,
+        None,
+        QUICK_CSR,
+        QUICK_PERIOD_S,
+        QUICK_MAX_CYCLES,
+        1,
+    ) {
         Ok(r) => quick_records(case, &r),
         Err(e) => vec![failed(case, &e.to_string())],
     }
@@ -94,8 +109,9 @@ pub fn css_seed_curve() -> Vec<CaseResult> {
     match shear(
         2000,
         Some(LONG_CELL_M),
+        Some(LONG_DEPOSITION_FRICTION),
         0.1,
-        QUICK_PERIOD_S,
+        LONG_PERIOD_S,
         LONG_MAX_CYCLES,
         1,
     ) {
@@ -116,11 +132,13 @@ fn failed(case: &str, message: &str) -> CaseResult {
 }
 
 /// Prepares the default column's deposit with `grains` grains and seed `seed` (in a square
-/// cell of side `cell_m`, the default column's 6 mm when `None`), and runs the test at `csr`
+/// cell of side `cell_m`, the default column's 6 mm when `None`; deposited with
+/// `deposition_friction`, the default column's 0.5 when `None`), and runs the test at `csr`
 /// with period `period_s` for at most `max_cycles`.
 pub fn shear(
     grains: usize,
     cell_m: Option<f64>,
+    deposition_friction: Option<f64>,
     csr: f64,
     period_s: f64,
     max_cycles: f64,
@@ -129,6 +147,9 @@ pub fn shear(
     let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
     let mut spec = scenario.deposit_spec("default.toml")?;
     spec.grain_count = grains;
+    if let Some(f) = deposition_friction {
+        spec.deposition_friction = f;
+    }
     if let Some(l) = cell_m {
         spec.length_x_m = l;
         spec.length_y_m = l;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use quicksand_soil::element_test::ShearSample;
 
-use super::{dashed_hline, draw_line, plottable, range, render, ticks, title, Area, Drawn};
+use super::{dashed_hline, pieces, plottable, range, render, ticks, title, Area, Drawn};
 use super::{FONT, HEIGHT_PX, LABELS, WIDTH_PX};
 use crate::OutputError;
 
@@ -112,7 +112,10 @@ fn panel(
     let x_range = range(pts.iter().filter(|p| plottable(p.1)).map(|p| p.0), &[]);
     let y_range = range(pts.iter().filter(|p| plottable(p.0)).map(|p| p.1), dashed);
     let mut builder = ChartBuilder::on(area);
-    builder.margin(12).x_label_area_size(48).y_label_area_size(78);
+    builder
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(78);
     if !caption.is_empty() {
         builder.caption(caption, (FONT, 17));
     }
@@ -132,7 +135,16 @@ fn panel(
     for &y in dashed {
         dashed_hline(&mut chart, x_range, y, RGBColor(60, 60, 60))?;
     }
-    draw_line(&mut chart, pts, y_range, LINE, false)
+    // One-pixel lines: the paths turn back sharply (the stress path near zero effective
+    // stress), and a wider stroke's mitred corners would spike far off the data.
+    for piece in pieces(pts, y_range) {
+        if piece.len() == 1 {
+            chart.draw_series(piece.iter().map(|&p| Circle::new(p, 2, LINE.filled())))?;
+        } else {
+            chart.draw_series(LineSeries::new(piece, LINE.stroke_width(1)))?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -617,40 +617,45 @@ mod run_tests {
     use super::*;
     use crate::deposit::{prepare, test_spec};
 
-    #[test]
-    fn a_loose_cell_liquefies_under_a_large_csr() {
+    fn run() -> CyclicSimpleShear {
         let prep = prepare(&test_spec(0.5, 300, 2)).unwrap();
         let st = prep.stats;
-        let t = std::time::Instant::now();
         let cell = CellSpec::new(200.0, 2.0, 0.002);
         let mut spec = CyclicSimpleShearSpec::new(cell, 0.25, 0.3, 10.0);
         spec.samples_per_cycle = 40;
-        let mut test =
-            CyclicSimpleShearTest::begin(prep.system, st.base_level_m, st.d50_m, &spec).unwrap();
-        eprintln!(
-            "begin {:?}: G {:.3e} tw {:.3e} s0 {:.1} n {:.3} H {:.4} dt {:.3e}",
-            t.elapsed(),
-            test.probe_modulus_pa(),
-            test.wave_time_s(),
-            test.sigma_v0_pa(),
-            test.cell().porosity,
-            test.cell().height_m(),
-            test.cell().system().config().time_step_s
+        cyclic_simple_shear(prep.system, st.base_level_m, st.d50_m, &spec).unwrap()
+    }
+
+    /// A loose cell of linear-contact grains under a large CSR liquefies in its first cycle,
+    /// with both N_L in the records, and the same inputs give the same records bit for bit.
+    #[test]
+    fn a_loose_cell_liquefies_under_a_large_csr_and_repeats_exactly() {
+        let a = run();
+        let s = &a.summary;
+        assert!(s.max_pore_pressure_ratio > 0.9, "{s:?}");
+        assert!(s.n_cycles_liquefaction_strain.is_some(), "{s:?}");
+        assert!(s.cycles_run < 2.0, "{s:?}");
+        assert!((s.sigma_v0_pa / 200.0 - 1.0).abs() < 0.05, "{s:?}");
+        // Constant volume: the contraction tendency shows as a falling vertical stress.
+        let first = a.samples.first().unwrap().vertical_stress_pa;
+        let last = a.samples.last().unwrap().vertical_stress_pa;
+        assert!(last < 0.2 * first, "{first} -> {last}");
+        let b = run();
+        assert_eq!(a, b);
+    }
+
+    /// A period shorter than the servo allows is refused with the shortest allowed one.
+    #[test]
+    fn a_too_short_period_is_refused() {
+        let prep = prepare(&test_spec(0.5, 300, 2)).unwrap();
+        let st = prep.stats;
+        let cell = CellSpec::new(200.0, 2.0, 0.002);
+        let spec = CyclicSimpleShearSpec::new(cell, 0.25, 0.01, 10.0);
+        let e = CyclicSimpleShearTest::begin(prep.system, st.base_level_m, st.d50_m, &spec)
+            .unwrap_err();
+        assert!(
+            matches!(&e, SoilError::InvalidRequest(m) if m.contains("use a period of at least")),
+            "{e}"
         );
-        while test.stopped().is_none() {
-            let s = test.advance().unwrap();
-            eprintln!(
-                "{:.3} tt {:.1} t {:.1} g {:.5} sv {:.1} ru {:.3} p {:.1} q {:.1}",
-                s.cycles,
-                s.target_shear_stress_pa,
-                s.shear_stress_pa,
-                s.shear_strain,
-                s.vertical_stress_pa,
-                s.pore_pressure_ratio,
-                s.mean_stress_pa,
-                s.deviatoric_stress_pa
-            );
-        }
-        eprintln!("{:?} {:#?}", t.elapsed(), test.summary());
     }
 }

@@ -1,0 +1,65 @@
+//! `quicksand check` of element-test scenarios: the example is runnable and assembles into the
+//! soil crate's spec; the undrained mode, out-of-range values, foreign sections and unknown
+//! keys are refused with located messages.
+
+use quicksand_scenario::check::check_text;
+use quicksand_scenario::cost::ThroughputChoice;
+
+const EXAMPLE: &str = include_str!("../../../examples/cyclic_simple_shear.toml");
+
+fn problems(text: &str) -> Vec<String> {
+    check_text(text, "t.toml", ThroughputChoice::Skip)
+        .problems
+        .iter()
+        .map(|p| p.to_string())
+        .collect()
+}
+
+#[test]
+fn the_example_assembles_into_the_test_spec() {
+    let r = check_text(EXAMPLE, "t.toml", ThroughputChoice::Skip);
+    assert!(r.runnable(), "{:?}", r.problems);
+    let et = r.element_test.expect("an element-test scenario");
+    let spec = et.cyclic_simple_shear_spec("t.toml").unwrap();
+    assert_eq!(spec.csr, 0.12);
+    assert_eq!(spec.cell.sigma_v0_pa, 2000.0);
+    assert_eq!(spec.pore_pressure_ratio_limit, 0.95);
+    assert!(spec.stop_after_both);
+    let deposit = et.deposit_spec("t.toml").unwrap();
+    assert_eq!(deposit.grain_count, 1000);
+    assert_eq!(deposit.length_x_m, 8.0e-3);
+    assert!(r.scenario.is_none());
+}
+
+#[test]
+fn the_undrained_mode_is_refused_as_not_built() {
+    let text = EXAMPLE.replace(
+        "drainage = \"constant_volume\"",
+        "drainage = \"undrained_fluid\"",
+    );
+    let p = problems(&text);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(p[0].contains("element_test.drainage") && p[0].contains("not built yet"));
+}
+
+#[test]
+fn bad_values_foreign_sections_and_unknown_keys_are_refused() {
+    let p = problems(&EXAMPLE.replace("csr = 0.12", "csr = 1.5"));
+    assert!(p.iter().any(|m| m.contains("`csr`")), "{p:?}");
+    let p = problems(&EXAMPLE.replace("csr = 0.12", "csr = -0.1"));
+    assert!(p.iter().any(|m| m.contains("element_test.csr")), "{p:?}");
+    let p = problems(&EXAMPLE.replace("samples_per_cycle = 100", "samples_per_cycle = 101"));
+    assert!(p.iter().any(|m| m.contains("samples_per_cycle")), "{p:?}");
+    let p = problems(&EXAMPLE.replace(
+        "cell_length_m = [8.0e-3, 8.0e-3]",
+        "cell_length_m = [3.0e-3, 8.0e-3]",
+    ));
+    assert!(
+        p.iter().any(|m| m.contains("largest grain diameters")),
+        "{p:?}"
+    );
+    let p = problems(&format!("{EXAMPLE}\n[fluid]\ndensity_kg_m3 = 1000.0\n"));
+    assert!(p.iter().any(|m| m.contains("[fluid]")), "{p:?}");
+    let p = problems(&EXAMPLE.replace("max_cycles = 30.0", "max_cycle = 30.0"));
+    assert!(p.iter().any(|m| m.contains("max_cycles")), "{p:?}");
+}
