@@ -564,9 +564,9 @@ pub fn cyclic_simple_shear(
 pub fn invariants(s: &[[f64; 3]; 3]) -> (f64, f64) {
     let p = (s[0][0] + s[1][1] + s[2][2]) / 3.0;
     let mut j2 = 0.0;
-    for a in 0..3 {
-        for b in 0..3 {
-            let sym = 0.5 * (s[a][b] + s[b][a]) - if a == b { p } else { 0.0 };
+    for (a, row) in s.iter().enumerate() {
+        for (b, &sab) in row.iter().enumerate() {
+            let sym = 0.5 * (sab + s[b][a]) - if a == b { p } else { 0.0 };
             j2 += 0.5 * sym * sym;
         }
     }
