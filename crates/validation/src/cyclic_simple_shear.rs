@@ -8,7 +8,7 @@
 //! sheared at constant volume under stress control. The quick case `css_constant_volume`
 //! shears at a large CSR = 0.2 with a period of [`QUICK_PERIOD_S`]; the long case
 //! `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell,
-//! deposited with friction 0.3: medium-loose, porosity about 0.425) at CSR = 0.1, so that N_L
+//! deposited with friction 0.3: medium-loose, porosity about 0.425) at CSR = 0.07, so that N_L
 //! is several cycles, and compares the pore-pressure growth with Seed, Martin & Lysmer (1976).
 //!
 //! Records of `css_constant_volume`:
@@ -31,8 +31,9 @@
 //! - r_u at N / N_L = 0.1, 0.2, ..., 0.9 against Seed, Martin & Lysmer (1976)'s curve
 //!   r_u = 1/2 + arcsin(2 (N / N_L)^(1/alpha) - 1) / pi with alpha = 0.7, tolerance 0.1 (the
 //!   issue's; Seed et al.'s own data for sands scatter over alpha = 0.6-1.0, about +-0.1 in
-//!   r_u at mid-range). r_u is taken as the residual value at each half cycle (tau_t = 0),
-//!   interpolated to the N / N_L points.
+//!   r_u at mid-range). r_u is taken as the residual value at each half cycle (tau_t = 0)
+//!   before N_L, and as the limit 0.95 at N_L itself (its definition), interpolated linearly
+//!   to the N / N_L points.
 
 use quicksand_dem::{ContactLaw, Material};
 use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
@@ -57,7 +58,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "css_seed_curve",
             description:
-                "constant-volume cyclic simple shear, 2,000 grains, CSR 0.1: r_u vs N/N_L \
+                "constant-volume cyclic simple shear, 2,000 grains, CSR 0.07: r_u vs N/N_L \
                           against Seed, Martin & Lysmer (1976), alpha 0.7",
             run: css_seed_curve,
             long: true,
@@ -83,8 +84,12 @@ const LONG_CELL_M: f64 = 0.0134;
 const LONG_DEPOSITION_FRICTION: f64 = 0.3;
 /// Loading period of the long case (s): its taller, softer specimen needs more than 0.137 s.
 const LONG_PERIOD_S: f64 = 0.15;
+/// CSR of the long case: N_L of several cycles, so that the residual r_u of each half cycle
+/// samples the curve finely (Seed et al.'s tests liquefied in 10 to 100 cycles; at CSR 0.1
+/// this deposit does in about 2.4).
+const LONG_CSR: f64 = 0.07;
 /// Cycle budget of the long case.
-const LONG_MAX_CYCLES: f64 = 60.0;
+const LONG_MAX_CYCLES: f64 = 40.0;
 
 /// The quick case.
 pub fn css_constant_volume() -> Vec<CaseResult> {
@@ -110,7 +115,7 @@ pub fn css_seed_curve() -> Vec<CaseResult> {
         2000,
         Some(LONG_CELL_M),
         Some(LONG_DEPOSITION_FRICTION),
-        0.1,
+        LONG_CSR,
         LONG_PERIOD_S,
         LONG_MAX_CYCLES,
         1,
@@ -242,7 +247,12 @@ fn seed_records(case: &str, r: &CyclicSimpleShear) -> Vec<CaseResult> {
             ),
         )];
     };
-    let half = half_cycle_pore_pressure(&r.samples);
+    // r_u = the limit at N_L by definition: the last point of the curve.
+    let mut half: Vec<(f64, f64)> = half_cycle_pore_pressure(&r.samples)
+        .into_iter()
+        .filter(|&(n, _)| n < n_l)
+        .collect();
+    half.push((n_l, s.pore_pressure_ratio_limit));
     let mut out = Vec::new();
     for k in 1..=9 {
         let x = 0.1 * k as f64;

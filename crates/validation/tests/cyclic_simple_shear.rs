@@ -9,7 +9,7 @@ fn css_constant_volume() {
 }
 
 #[test]
-#[ignore = "long: 2,000 grains sheared to liquefaction at CSR 0.1"]
+#[ignore = "long: 2,000 grains sheared to liquefaction at CSR 0.07"]
 fn css_seed_curve() {
     assert_case_passes("css_seed_curve");
 }
