@@ -33,7 +33,8 @@
 //!   issue's; Seed et al.'s own data for sands scatter over alpha = 0.6-1.0, about +-0.1 in
 //!   r_u at mid-range). r_u is taken as the residual value at each half cycle (tau_t = 0)
 //!   before N_L, and as the limit 0.95 at N_L itself (its definition), interpolated linearly
-//!   to the N / N_L points.
+//!   to the N / N_L points. A known failure (docs/validation.md): within 0.09 up to N / N_L
+//!   = 0.6, then 0.13-0.22 below the curve at 0.7-0.9.
 
 use quicksand_dem::{ContactLaw, Material};
 use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
