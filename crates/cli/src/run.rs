@@ -265,8 +265,14 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
         bail!("{origin}: not an element-test scenario");
     };
     let out = &a.out;
-    let resume = a.resume.is_some();
-    if out.exists() && !a.force && !resume {
+    if a.resume.is_some() {
+        return Err(RunError::NotResumable {
+            origin,
+            what: "an element test",
+        }
+        .into());
+    }
+    if out.exists() && !a.force {
         bail!(
             "output folder {} exists: choose another with --out, or pass --force to write into it",
             out.display()
@@ -298,7 +304,7 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
         }
     };
     let control = RunControl {
-        resume,
+        resume: false,
         stop: Some(&STOP),
         settling: None,
     };
