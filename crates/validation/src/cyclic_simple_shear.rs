@@ -6,8 +6,8 @@
 //! Hertz-Mindlin grains (E = 50 MPa, nu = 0.25, friction 0.5, restitution 0.5), consolidated
 //! without gravity to sigma'_v0 = 2 kPa (about the mid-depth stress of the default column), and
 //! sheared at constant volume under stress control. The quick case `css_constant_volume`
-//! shears at a large CSR = 0.12 ([`QUICK_CSR`]) with a period of [`QUICK_PERIOD_S`]; the long case
-//! `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell,
+//! shears at a large CSR = 0.12 ([`QUICK_CSR`]) with a period of [`QUICK_PERIOD_S`]; the long
+//! case `css_seed_curve` shears a 2,000-grain deposit of the same sand (13.4 mm square cell,
 //! deposited with friction 0.3: medium-loose, porosity about 0.425) at CSR = 0.07, so that N_L
 //! is several cycles, and compares the pore-pressure growth with Seed, Martin & Lysmer (1976).
 //!
