@@ -126,6 +126,22 @@ pub enum SoilError {
     Grains(#[from] DemError),
 }
 
+/// One scalar parameter's range check: (name with its unit suffix, value, whether it is in
+/// range, the range in words).
+pub(crate) type RangeCheck = (&'static str, f64, bool, &'static str);
+
+/// The first failed check of `checks` as [`SoilError::InvalidParameter`].
+pub(crate) fn check_ranges(checks: &[RangeCheck]) -> Result<(), SoilError> {
+    match checks.iter().find(|c| !c.2) {
+        Some(&(name, value, _, reason)) => Err(SoilError::InvalidParameter {
+            name,
+            value,
+            reason,
+        }),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -61,6 +61,7 @@ use quicksand_dem::{Motion, System, Wall, WallMotion};
 use serde::{Deserialize, Serialize};
 
 use crate::deposit::{settle, SettleCriteria};
+use crate::error::{check_ranges, RangeCheck};
 use crate::SoilError;
 
 /// How [`oedometer_test`] loads the deposit.
@@ -181,25 +182,16 @@ pub fn oedometer_test(
 ) -> Result<Oedometer, SoilError> {
     validate(spec)?;
     let mut s = sys.clone();
-    let p = s.particles();
-    let free: Vec<usize> = (0..p.len())
-        .filter(|&i| matches!(p.motion[i], Motion::Free))
-        .collect();
-    let Some(&first) = free.first() else {
+    let Some((material, top)) = free_grains_top(&s) else {
         return Err(SoilError::InvalidRequest(
             "an oedometer test needs free grains".into(),
         ));
     };
-    let top = free
-        .iter()
-        .map(|&i| p.position_m[i].z + p.radius_m[i])
-        .fold(f64::NEG_INFINITY, f64::max);
     if !(top > base_level_m) {
         return Err(SoilError::InvalidRequest(format!(
             "the deposit's top {top} m is not above its base {base_level_m} m"
         )));
     }
-    let material = p.material[first];
     let area = s.config().length_x_m * s.config().length_y_m;
     let platen = s.add_wall(Wall::fixed(
         DVec3::new(0.0, 0.0, top),
@@ -311,8 +303,20 @@ pub fn oedometer_test(
     })
 }
 
+/// The material of the first free grain and the highest top of a free grain (m), `None`
+/// without free grains: where a platen lowered onto a deposit starts, and its material.
+pub(crate) fn free_grains_top(sys: &System) -> Option<(u16, f64)> {
+    let p = sys.particles();
+    let free = (0..p.len()).filter(|&i| matches!(p.motion[i], Motion::Free));
+    let first = free.clone().next()?;
+    let top = free
+        .map(|i| p.position_m[i].z + p.radius_m[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    Some((p.material[first], top))
+}
+
 fn validate(spec: &OedometerSpec) -> Result<(), SoilError> {
-    let checks: [(&'static str, f64, bool, &'static str); 5] = [
+    let checks: [RangeCheck; 5] = [
         (
             "seating_stress_pa",
             spec.seating_stress_pa,
@@ -344,15 +348,7 @@ fn validate(spec: &OedometerSpec) -> Result<(), SoilError> {
             "must lie in (0, 1]",
         ),
     ];
-    for (name, value, ok, reason) in checks {
-        if !ok {
-            return Err(SoilError::InvalidParameter {
-                name,
-                value,
-                reason,
-            });
-        }
-    }
+    check_ranges(&checks)?;
     if spec.max_seating_steps == 0 {
         return Err(SoilError::InvalidRequest(
             "an oedometer test needs at least one seating step".into(),

@@ -33,6 +33,8 @@ use quicksand_dem::{ContactLaw, DemConfig, Material, Motion, System, Wall, WallM
 use serde::{Deserialize, Serialize};
 
 use crate::deposit::{settle_ratios, Deposit};
+use crate::error::{check_ranges, RangeCheck};
+use crate::oedometer::free_grains_top;
 use crate::SoilError;
 
 /// Servo updates of the consolidation per check interval.
@@ -87,7 +89,7 @@ impl CellSpec {
 
     pub(crate) fn validate(&self) -> Result<(), SoilError> {
         let positive = |v: f64| v > 0.0 && v.is_finite();
-        let checks: [(&'static str, f64, bool, &'static str); 7] = [
+        let checks: [RangeCheck; 7] = [
             (
                 "sigma_v0_pa",
                 self.sigma_v0_pa,
@@ -131,15 +133,7 @@ impl CellSpec {
                 "must be finite and > 0",
             ),
         ];
-        for (name, value, ok, reason) in checks {
-            if !ok {
-                return Err(SoilError::InvalidParameter {
-                    name,
-                    value,
-                    reason,
-                });
-            }
-        }
+        check_ranges(&checks)?;
         if !(0.0..1.0).contains(&self.local_damping) {
             return Err(SoilError::InvalidParameter {
                 name: "local_damping",
@@ -244,26 +238,17 @@ impl ShearCell {
         let mut sys = sys;
         sys.set_gravity_m_s2(DVec3::ZERO)?;
         sys.set_local_damping(spec.local_damping)?;
-        let p = sys.particles();
-        let free: Vec<usize> = (0..p.len())
-            .filter(|&i| matches!(p.motion[i], Motion::Free))
-            .collect();
-        let Some(&first) = free.first() else {
+        let Some((material, top)) = free_grains_top(&sys) else {
             return Err(SoilError::InvalidRequest(
                 "a shear cell needs free grains".into(),
             ));
         };
-        let top = free
-            .iter()
-            .map(|&i| p.position_m[i].z + p.radius_m[i])
-            .fold(f64::NEG_INFINITY, f64::max);
         if !(top > base_level_m + 4.0 * spec.platen_layer_d50 * d50_m) {
             return Err(SoilError::InvalidRequest(format!(
                 "the specimen's top {top} m is less than four boundary layers above its base \
                  {base_level_m} m: too few grains for a shear cell"
             )));
         }
-        let material = p.material[first];
         let area = sys.config().length_x_m * sys.config().length_y_m;
         let wall = sys.add_wall(Wall::fixed(
             DVec3::new(0.0, 0.0, top),

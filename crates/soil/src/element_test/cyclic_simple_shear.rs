@@ -47,6 +47,7 @@ use serde::{Deserialize, Serialize};
 use super::cell::{CellSpec, ShearCell};
 use super::liquefaction::{self, CyclicSimpleShearSummary};
 use crate::deposit::settle_ratios;
+use crate::error::{check_ranges, RangeCheck};
 use crate::SoilError;
 
 /// Shortest period in servo time constants (-): the proportional servo lags its target by
@@ -118,7 +119,7 @@ impl CyclicSimpleShearSpec {
     pub fn validate(&self) -> Result<(), SoilError> {
         self.cell.validate()?;
         let positive = |v: f64| v > 0.0 && v.is_finite();
-        let checks: [(&'static str, f64, bool, &'static str); 8] = [
+        let checks: [RangeCheck; 8] = [
             (
                 "csr",
                 self.csr,
@@ -169,15 +170,7 @@ impl CyclicSimpleShearSpec {
                 "must lie in [0, 1)",
             ),
         ];
-        for (name, value, ok, reason) in checks {
-            if !ok {
-                return Err(SoilError::InvalidParameter {
-                    name,
-                    value,
-                    reason,
-                });
-            }
-        }
+        check_ranges(&checks)?;
         if self.samples_per_cycle < 8 || self.samples_per_cycle % 2 != 0 {
             return Err(SoilError::InvalidParameter {
                 name: "samples_per_cycle",
