@@ -66,10 +66,14 @@ pub enum BenchCommand {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Coupled fluid-grain step on a dense saturated packing (MLUPS over all cells, against the
-    /// fluid step of the same lattice in the same run).
+    /// Coupled fluid-grain step (MLUPS over all cells): on a dense saturated packing against the
+    /// fluid step of the same lattice in the same run, or (`--case column`) on the default main
+    /// job's shaken soil column against the empty periodic box of `bench lbm`.
     Coupled {
-        /// Number of grains.
+        /// Which coupled problem.
+        #[arg(long, value_enum, default_value_t = CoupledCase::PackedBed)]
+        case: CoupledCase,
+        /// Number of grains (packed bed only).
         #[arg(long, default_value_t = 2000)]
         particles: usize,
         /// Threads (default: all cores).
@@ -78,16 +82,30 @@ pub enum BenchCommand {
         /// Timed fluid steps.
         #[arg(long, default_value_t = 200)]
         steps: u64,
-        /// Relaxation time (sets the fluid time step and so the DEM sub-steps).
+        /// Relaxation time (sets the fluid time step and so the DEM sub-steps; packed bed only).
         #[arg(long, default_value_t = 0.52)]
         tau: f64,
-        /// Grain surface rule (`coupling.surface`).
+        /// Edge of the empty periodic box the column is compared with (cells; column only).
+        #[arg(long, default_value_t = 128)]
+        box_cells: usize,
+        /// Grain surface rule (`coupling.surface`; packed bed only, the column runs the default
+        /// scenario's).
         #[arg(long, value_enum, default_value_t = Surface::HalfWay)]
         surface: Surface,
         /// Also write the result as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
     },
+}
+
+/// `--case` of `bench coupled`.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum CoupledCase {
+    /// The settled bed of 2,000 grains at 10 cells per diameter (`quicksand_sim::bench`).
+    PackedBed,
+    /// The default main job's soil column, prepared, saturated and shaken, at 6 cells per
+    /// diameter (`quicksand_run::bench`).
+    Column,
 }
 
 /// `--surface` of `bench coupled`.
@@ -266,12 +284,66 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         BenchCommand::Coupled {
+            case: CoupledCase::Column,
+            threads,
+            steps,
+            box_cells,
+            json,
+            ..
+        } => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or_else(rayon::current_num_threads))
+                .build()
+                .context("cannot build the thread pool")?;
+            let work = std::env::temp_dir().join(format!(
+                "quicksand-bench-column-{}",
+                std::process::id()
+            ));
+            std::fs::create_dir_all(&work)
+                .with_context(|| format!("cannot create {}", work.display()))?;
+            let r = pool.install(|| quicksand_run::bench::run_column_bench(steps, box_cells, &work));
+            let _ = std::fs::remove_dir_all(&work);
+            let r = r?;
+            let p = r.parts_s;
+            let total = r.timed_s.max(f64::MIN_POSITIVE);
+            println!(
+                "coupled column {}x{}x{} cells ({} fluid), {} grains ({:.1} cells per smallest \
+                 diameter), {} threads, {} fluid steps shaking, {} DEM sub-steps per 2 fluid \
+                 steps: {:.1} MLUPS, empty {}^3 box {:.1} MLUPS ({:.2}x); {:.0} % fluid steps, \
+                 {:.0} % coupling, {:.0} % DEM, {:.0} % shaking job",
+                r.cells[0],
+                r.cells[1],
+                r.cells[2],
+                r.fluid_cells,
+                r.grains,
+                r.smallest_diameter_cells,
+                r.threads,
+                r.steps,
+                r.dem_sub_steps,
+                r.mlups,
+                r.empty_box_cells,
+                r.empty_box_mlups,
+                r.ratio,
+                100.0 * p.fluid_s / total,
+                100.0 * p.coupling_s / total,
+                100.0 * p.grains_s / total,
+                100.0 * (total - p.fluid_s - p.coupling_s - p.grains_s).max(0.0) / total,
+            );
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                    .with_context(|| format!("cannot write {}", p.display()))?;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        BenchCommand::Coupled {
+            case: CoupledCase::PackedBed,
             particles,
             threads,
             steps,
             tau,
             surface,
             json,
+            ..
         } => {
             use quicksand_sim::bench::{run_coupled_bench, CoupledBenchOptions};
             let pool = rayon::ThreadPoolBuilder::new()

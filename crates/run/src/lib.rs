@@ -9,6 +9,7 @@
 //! The scenario is read, checked and assembled by `quicksand-scenario`; files are written by
 //! `quicksand-output`; the order of operations inside a step is `quicksand-sim`'s.
 
+pub mod bench;
 pub mod checkpoints;
 pub mod control;
 pub mod coupled;
