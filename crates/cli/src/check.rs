@@ -114,7 +114,16 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
         "run", "fluid steps", "cell updates", "DEM grain-steps", "wall time"
     )?;
     for run in &r.runs {
-        let Some(c) = &run.report.cost else { continue };
+        let Some(c) = &run.report.cost else {
+            if run.report.element_test.is_some() {
+                writeln!(
+                    out,
+                    "  {:<width$} {:>12} {:>12} {:>15} {:>12}",
+                    run.combination.folder, "-", "-", "-", "no estimate"
+                )?;
+            }
+            continue;
+        };
         writeln!(
             out,
             "  {:<width$} {:>12} {:>12.3e} {:>15.3e} {:>12}",
@@ -134,7 +143,25 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
         r.total_grain_steps,
         wall(r.total_wall_s)
     )?;
-    if r.total_wall_s.is_none() {
+    if r.element_test_runs > 0 {
+        writeln!(
+            out,
+            "  note: {} of the runs {} element test{} (DEM only), for which `quicksand check` \
+             has no cost estimate yet: the totals leave {} out and the wall time is unknown",
+            r.element_test_runs,
+            if r.element_test_runs == 1 {
+                "is an"
+            } else {
+                "are"
+            },
+            if r.element_test_runs == 1 { "" } else { "s" },
+            if r.element_test_runs == 1 {
+                "it"
+            } else {
+                "them"
+            },
+        )?;
+    } else if r.total_wall_s.is_none() {
         writeln!(
             out,
             "  note: no wall-time estimate without a lattice throughput (run `quicksand bench \

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use quicksand_run::element_test::run_element_test;
+use quicksand_run::element_test::{run_element_test, ElementTestReport};
 use quicksand_run::job::{run_scenario, Finished};
 use quicksand_run::sweep::{run_sweep, same_sweep, SweepEvent, SWEEP_FILE};
 use quicksand_run::RunError;
@@ -323,7 +323,27 @@ fn log_finished(report: &Finished) {
                 tracing::info!("Darcy permeability {k:.4e} m^2");
             }
         }
+        Finished::ElementTest(r) => log_element_test(r),
     }
+}
+
+/// The line a finished element test logs: its N_L by both criteria.
+fn log_element_test(r: &ElementTestReport) {
+    let s = &r.summary;
+    let cycles = |n: Option<f64>| n.map_or("not reached".to_string(), |n| format!("{n:.2}"));
+    tracing::info!(
+        "done: CSR {}, sigma'_v0 {:.1} Pa, porosity {:.3}: N_L {} by r_u >= {}, {} by \
+         double-amplitude strain >= {}; {} records in {:.1} s wall",
+        s.csr,
+        s.sigma_v0_pa,
+        s.porosity,
+        cycles(s.n_cycles_liquefaction_ru),
+        s.pore_pressure_ratio_limit,
+        cycles(s.n_cycles_liquefaction_strain),
+        s.double_amplitude_strain_limit,
+        r.records,
+        r.wall_s
+    );
 }
 
 /// `quicksand run` of a sweep: every run checked first (all refused at once when one is
@@ -384,7 +404,11 @@ fn run_sweep_file(a: RunArgs, text: &str) -> Result<ExitCode> {
         stop: Some(&STOP),
         settling: Some(&settling),
     };
-    let cells_of: Vec<f64> = runs.iter().map(|(_, s)| cells(s)).collect();
+    // An element test has no lattice: its progress is over records, not cells.
+    let cells_of: Vec<f64> = runs
+        .iter()
+        .map(|(_, d)| d.scenario().map_or(0.0, cells))
+        .collect();
     let mut events = |e: SweepEvent<'_>| match e {
         SweepEvent::Skipped { run } => {
             tracing::info!(
@@ -529,21 +553,7 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
             return Err(e);
         }
     };
-    let s = &r.summary;
-    let cycles = |n: Option<f64>| n.map_or("not reached".to_string(), |n| format!("{n:.2}"));
-    tracing::info!(
-        "done: CSR {}, sigma'_v0 {:.1} Pa, porosity {:.3}: N_L {} by r_u >= {}, {} by \
-         double-amplitude strain >= {}; {} records in {:.1} s wall",
-        s.csr,
-        s.sigma_v0_pa,
-        s.porosity,
-        cycles(s.n_cycles_liquefaction_ru),
-        s.pore_pressure_ratio_limit,
-        cycles(s.n_cycles_liquefaction_strain),
-        s.double_amplitude_strain_limit,
-        r.records,
-        r.wall_s
-    );
+    log_element_test(&r);
     tracing::info!("results in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -553,7 +563,7 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
 fn finished<T>(result: Result<T, RunError>) -> Result<std::result::Result<T, ExitCode>> {
     log::finish_bar();
     match result {
-        Err(e @ RunError::Interrupted { .. }) => {
+        Err(e @ (RunError::Interrupted { .. } | RunError::SweepStopped { .. })) => {
             tracing::warn!("{e}");
             Ok(Err(ExitCode::from(EXIT_INTERRUPTED)))
         }

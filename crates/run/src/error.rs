@@ -113,6 +113,21 @@ pub enum RunError {
         /// The output folder.
         folder: PathBuf,
     },
+    /// A sweep was asked to stop (SIGINT, SIGTERM) during a run that writes no checkpoints (an
+    /// element test): that run starts again from its beginning when the sweep is resumed.
+    #[error(
+        "sweep stopped in {run} {when}; that run writes no checkpoints and starts again from its \
+         beginning: continue the sweep with `quicksand run --resume {}`",
+        .folder.display()
+    )]
+    SweepStopped {
+        /// The folder of the stopped run in the sweep's folder.
+        run: String,
+        /// Where, in words.
+        when: String,
+        /// The sweep's output folder.
+        folder: PathBuf,
+    },
     /// The run was asked to stop (SIGINT, SIGTERM) and stopped after writing a checkpoint.
     #[error(
         "run interrupted {when}; checkpoint written to {}: continue with \

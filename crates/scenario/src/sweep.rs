@@ -19,16 +19,21 @@
 //!
 //! [`Sweep::parse`] reads the section and checks its paths against the schema;
 //! [`Sweep::combinations`] writes each combination's document: the file without `[sweep]`,
-//! with that combination's values set. Each document is then an ordinary scenario, checked and
-//! run as one (`crate::check::sweep`).
+//! with that combination's values set. Each document is then a scenario of its own, checked and
+//! run as one (`crate::check::sweep`): an ordinary scenario, or an element test when the file
+//! has `[element_test]` (then the swept keys are those of the element-test schema, e.g.
+//! `"element_test.csr"` and `"deposit.seed"`).
 
 use serde::Serialize;
 use toml_edit::{ImDocument, TableLike};
 
 use crate::check::locate::line_col;
 use crate::check::{nearest, Finding};
-use crate::schema::{find_key, parse_key_path, KeyPart};
+use crate::schema::{element_test_schema, find_key_in, parse_key_path, scenario_schema, KeyPart};
 
+/// The top-level section that makes a document an element test (its swept keys are checked
+/// against the element-test schema).
+pub const ELEMENT_TEST_SECTION: &str = "element_test";
 /// The name of the sweep section.
 pub const SWEEP_SECTION: &str = "sweep";
 /// Most runs a sweep may have: beyond this a grid is almost certainly a mistake (10 keys of 3
@@ -231,17 +236,24 @@ impl Sweep {
                 return Err(r.problems);
             }
         };
+        // The swept paths are keys of the document's own kind: an element test's
+        // (`[element_test]`, `[grains]`, `[deposit]`) or an ordinary scenario's.
+        let schema = match whole.contains_key(ELEMENT_TEST_SECTION) {
+            true => element_test_schema(),
+            false => scenario_schema(),
+        };
         let mut keys: Vec<SweptKey> = Vec::new();
         for (raw, span) in found {
             let path = raw.join(".");
             let key = format!("sweep.values.{path}");
-            let parts = match parse_key_path(&path).and_then(|p| find_key(&p).map(|_| p)) {
-                Ok(p) => p,
-                Err(msg) => {
-                    r.problem(span, &key, msg);
-                    continue;
-                }
-            };
+            let parts =
+                match parse_key_path(&path).and_then(|p| find_key_in(&schema, &p).map(|_| p)) {
+                    Ok(p) => p,
+                    Err(msg) => {
+                        r.problem(span, &key, msg);
+                        continue;
+                    }
+                };
             if let Some(first) = keys.iter().find(|k| k.path == path) {
                 let msg = format!(
                     "`{path}` is swept twice (first on line {})",

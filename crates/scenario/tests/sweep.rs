@@ -46,8 +46,9 @@ fn a_valid_sweep_checks_every_run_and_sums_their_cost() {
     // Without a throughput there is no wall time, for the runs or the total.
     assert!(r.total_wall_s.is_none());
     let runs = r.into_runnable().unwrap();
-    assert_eq!(runs[3].1.run.steps, 300);
-    assert_eq!(runs[3].1.fluid.tau, Some(1.0));
+    let last = runs[3].1.scenario().expect("an ordinary scenario");
+    assert_eq!(last.run.steps, 300);
+    assert_eq!(last.fluid.tau, Some(1.0));
     assert_eq!(runs[3].0.folder, "run_003_steps=300_tau=1.0");
 }
 
@@ -143,6 +144,69 @@ fn too_large_a_grid_is_refused() {
     let r = check(&sweep);
     assert!(
         r.problems.iter().any(|p| p.message.contains("10201 runs")),
+        "{:?}",
+        r.problems
+    );
+}
+
+/// The element-test example, read from the repository.
+fn element_test_example() -> String {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/cyclic_simple_shear.toml"
+    );
+    std::fs::read_to_string(path).expect("examples/cyclic_simple_shear.toml")
+}
+
+#[test]
+fn an_element_test_sweep_checks_every_run_as_an_element_test() {
+    let text = format!(
+        "{}\n[sweep.values]\n\"element_test.csr\" = [0.12, 0.2]\n\"deposit.seed\" = [1, 2]\n",
+        element_test_example()
+    );
+    let r = check_sweep_text(&text, "s.toml", ThroughputChoice::Skip);
+    assert!(r.runnable(), "{:?}", r.problems);
+    assert_eq!(r.keys, ["element_test.csr", "deposit.seed"]);
+    assert_eq!(r.runs.len(), 4);
+    assert_eq!(r.element_test_runs, 4);
+    // No cost estimate exists for element tests: none is invented.
+    assert!(r.total_wall_s.is_none());
+    assert_eq!(r.total_grain_steps, 0.0);
+    let runs = r.into_runnable().unwrap();
+    let last = runs[3].1.element_test().expect("an element test");
+    let quicksand_scenario::sections::element_test::ElementTestSection::CyclicSimpleShear(t) =
+        &last.element_test;
+    assert_eq!(t.csr, 0.2);
+    assert_eq!(last.deposit.seed, 2);
+    assert_eq!(runs[3].0.folder, "run_003_csr=0.2_seed=2");
+}
+
+#[test]
+fn an_element_test_sweep_refuses_keys_of_ordinary_scenarios_and_bad_values() {
+    let text = format!(
+        "{}\n[sweep.values]\n\"shaking.motion.amplitude_g\" = [0.1]\n",
+        element_test_example()
+    );
+    let r = check_sweep_text(&text, "s.toml", ThroughputChoice::Skip);
+    assert!(!r.runnable());
+    assert!(
+        r.problems
+            .iter()
+            .any(|p| p.key == "sweep.values.shaking.motion.amplitude_g"
+                && p.message.contains("no `shaking` at the top level")),
+        "{:?}",
+        r.problems
+    );
+    let text = format!(
+        "{}\n[sweep.values]\n\"element_test.csr\" = [0.12, -0.1]\n",
+        element_test_example()
+    );
+    let r = check_sweep_text(&text, "s.toml", ThroughputChoice::Skip);
+    assert!(!r.runnable());
+    assert!(
+        r.problems
+            .iter()
+            .any(|p| p.key == "element_test.csr" && p.message.starts_with("in run_001_csr=-0.1")),
         "{:?}",
         r.problems
     );

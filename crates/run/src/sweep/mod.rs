@@ -15,6 +15,13 @@
 //! ordinary resume does, and starts the others. Every run is deterministic: its document, seeds
 //! included, is written out in full as its `scenario.toml`, so a run resumed or run again gives
 //! the same files.
+//!
+//! A sweep of an element test (`[element_test]`) runs each combination with
+//! [`crate::element_test::run_element_test`]. An element test writes no checkpoints: a stop
+//! signal ends it after its current record, its partial `summary.json` is removed (the records
+//! so far stay in its folder) and the sweep ends with [`RunError::SweepStopped`]; resuming the
+//! sweep then starts that run again from its beginning, as it does a run killed outright
+//! (which never wrote its `summary.json`).
 
 pub mod fit;
 pub mod results;
@@ -23,11 +30,11 @@ use std::path::Path;
 
 use quicksand_output::atomic::write_atomic;
 use quicksand_output::checkpoint::{CHECKPOINT_FILE, PREVIOUS_FILE};
+use quicksand_scenario::check::sweep::RunDocument;
 use quicksand_scenario::sweep::{Combination, Sweep};
-use quicksand_scenario::Scenario;
 
 use crate::control::{Progress, RunControl};
-use crate::job::{run_scenario, Finished};
+use crate::job::{run_document, Finished};
 use crate::RunError;
 
 pub use results::SweepSummary;
@@ -128,14 +135,16 @@ pub fn index_text(runs: &[Combination], keys: &[String]) -> String {
 /// with their swept key paths `keys`, into `out`, which must exist; relative file names in the
 /// scenario are read from `base_dir`. With `control.resume` the folder must hold the same
 /// sweep (every run's document the same); finished runs are skipped and an interrupted one
-/// resumed. Without it every run starts from its beginning. `progress` is called through each run's steps, `events` at each run's start and
-/// end. A stop request ends the sweep after writing the current run's checkpoint, with
-/// [`RunError::Interrupted`] naming the sweep's folder.
+/// resumed. Without it every run starts from its beginning. `progress` is called through each
+/// run's steps, `events` at each run's start and end. A stop request ends the sweep after
+/// writing the current run's checkpoint, with [`RunError::Interrupted`] naming the sweep's
+/// folder; during an element test, which has no checkpoints, with [`RunError::SweepStopped`]
+/// (module docs).
 #[allow(clippy::too_many_arguments)]
 pub fn run_sweep(
     text: &str,
     origin: &str,
-    runs: &[(Combination, Scenario)],
+    runs: &[(Combination, RunDocument)],
     keys: &[String],
     base_dir: &Path,
     out: &Path,
@@ -152,7 +161,7 @@ pub fn run_sweep(
     }
     write_atomic(&out.join(INDEX_FILE), index.as_bytes())?;
     let mut skipped = 0;
-    for (run, scenario) in runs {
+    for (run, doc) in runs {
         let dir = out.join(&run.folder);
         // A new sweep runs every run from its start, whatever an earlier one left (`--force`).
         let state = match control.resume {
@@ -175,7 +184,7 @@ pub fn run_sweep(
             resume: resumed,
             ..control
         };
-        let report = match run_scenario(scenario, origin, base_dir, &dir, &mut *progress, sub) {
+        let report = match run_document(doc, origin, base_dir, &dir, &mut *progress, sub) {
             Ok(r) => r,
             Err(RunError::Interrupted {
                 step,
@@ -189,6 +198,22 @@ pub fn run_sweep(
                     checkpoint,
                     folder: out.to_path_buf(),
                 })
+            }
+            Err(RunError::Stopped { when, .. }) => {
+                // Not a finished run: without its mark the resumed sweep starts it again.
+                let mark = dir.join(FINISHED_MARK);
+                if mark.is_file() {
+                    std::fs::remove_file(&mark).map_err(|source| RunError::File {
+                        action: "cannot remove the partial summary",
+                        path: mark,
+                        source,
+                    })?;
+                }
+                return Err(RunError::SweepStopped {
+                    run: run.folder.clone(),
+                    when,
+                    folder: out.to_path_buf(),
+                });
             }
             Err(source) => {
                 return Err(RunError::SweepRun {

@@ -1,8 +1,11 @@
 //! `quicksand check` of a sweep: the `[sweep]` section itself ([`Sweep::parse`]), then every
-//! combination's document checked as an ordinary scenario ([`check_text`]), its findings
-//! located in the sweep file (a swept key's at its line in `[sweep.values]`, the others at
-//! their own line) and merged across runs, so that a problem of every run is reported once and
-//! one of some runs names them; and the cost of each run and of the whole sweep.
+//! combination's document checked as a scenario of its own ([`check_text`]: an ordinary
+//! scenario, or an element test when the file has `[element_test]`), its findings located in
+//! the sweep file (a swept key's at its line in `[sweep.values]`, the others at their own line)
+//! and merged across runs, so that a problem of every run is reported once and one of some runs
+//! names them; and the cost of each run and of the whole sweep. Element tests have no cost
+//! estimate yet: their runs are counted in [`SweepReport::element_test_runs`] and leave the
+//! total wall time unknown.
 
 use std::path::Path;
 
@@ -12,8 +15,36 @@ use toml_edit::ImDocument;
 use super::locate::locate;
 use super::{check_text, CheckReport, Finding};
 use crate::cost::ThroughputChoice;
+use crate::sections::element_test::ElementTestScenario;
 use crate::sweep::{Combination, Sweep, SweepMode};
 use crate::{Scenario, ScenarioError};
+
+/// The checked document of one run of a sweep, by kind.
+#[derive(Debug, Clone)]
+pub enum RunDocument {
+    /// An ordinary scenario (fluid, coupled, deposition or the soil column).
+    Scenario(Box<Scenario>),
+    /// An element test (`[element_test]`).
+    ElementTest(Box<ElementTestScenario>),
+}
+
+impl RunDocument {
+    /// The ordinary scenario, when the run is one.
+    pub fn scenario(&self) -> Option<&Scenario> {
+        match self {
+            RunDocument::Scenario(s) => Some(s),
+            RunDocument::ElementTest(_) => None,
+        }
+    }
+
+    /// The element test, when the run is one.
+    pub fn element_test(&self) -> Option<&ElementTestScenario> {
+        match self {
+            RunDocument::Scenario(_) => None,
+            RunDocument::ElementTest(t) => Some(t),
+        }
+    }
+}
 
 /// Most run folders named in one merged finding before "and N more".
 const NAMED_RUNS: usize = 3;
@@ -50,6 +81,9 @@ pub struct SweepReport {
     pub total_cell_updates: f64,
     /// DEM grain-steps of all runs together.
     pub total_grain_steps: f64,
+    /// Runs that are element tests: `check` has no cost estimate for them (they are in none of
+    /// the totals, and make `total_wall_s` unknown).
+    pub element_test_runs: usize,
 }
 
 impl SweepReport {
@@ -58,8 +92,9 @@ impl SweepReport {
         self.problems.is_empty() && self.runs.iter().all(|r| r.report.runnable())
     }
 
-    /// Every run with its scenario, or an [`ScenarioError::Invalid`] listing every problem.
-    pub fn into_runnable(self) -> Result<Vec<(Combination, Scenario)>, ScenarioError> {
+    /// Every run with its checked document, or an [`ScenarioError::Invalid`] listing every
+    /// problem.
+    pub fn into_runnable(self) -> Result<Vec<(Combination, RunDocument)>, ScenarioError> {
         if !self.runnable() {
             return Err(ScenarioError::Invalid {
                 path: self.file,
@@ -69,7 +104,14 @@ impl SweepReport {
         Ok(self
             .runs
             .into_iter()
-            .filter_map(|r| Some((r.combination, r.report.scenario?)))
+            .filter_map(|r| {
+                let doc = match (r.report.scenario, r.report.element_test) {
+                    (Some(s), _) => RunDocument::Scenario(Box::new(s)),
+                    (None, Some(t)) => RunDocument::ElementTest(Box::new(t)),
+                    (None, None) => return None,
+                };
+                Some((r.combination, doc))
+            })
             .collect())
     }
 }
@@ -105,6 +147,7 @@ pub fn check_sweep_text(text: &str, origin: &str, throughput: ThroughputChoice) 
         total_wall_s: None,
         total_cell_updates: 0.0,
         total_grain_steps: 0.0,
+        element_test_runs: 0,
     };
     let combinations = match Sweep::parse(text, origin) {
         Ok(Some(sweep)) => {
@@ -168,6 +211,9 @@ pub fn check_sweep_text(text: &str, origin: &str, throughput: ThroughputChoice) 
     let mut wall = Some(0.0);
     for c in combinations {
         let r = check_text(&c.text, origin, throughput);
+        if r.element_test.is_some() {
+            report.element_test_runs += 1;
+        }
         for f in &r.problems {
             merge(&mut problems, relocate(f), c.index);
         }

@@ -325,12 +325,18 @@ pub fn parse_key_path(path: &str) -> Result<Vec<KeyPart>, String> {
 /// table selected by a tag (`kind`), the tag and the keys of every variant are known here; which
 /// variant is chosen is checked with the whole document.
 pub fn find_key(parts: &[KeyPart]) -> Result<Field, String> {
-    let mut fields = scenario_schema();
+    find_key_in(&scenario_schema(), parts)
+}
+
+/// [`find_key`] in the document schema `root` (e.g. [`element_test_schema`] for an
+/// element-test scenario).
+pub fn find_key_in(root: &[Field], parts: &[KeyPart]) -> Result<Field, String> {
+    let mut fields = root.to_vec();
     let mut done = String::new();
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
         let Some(f) = fields.iter().find(|f| f.name == part.name).cloned() else {
-            return Err(unknown_path(&done, &part.name, &fields));
+            return Err(unknown_path(root, &done, &part.name, &fields));
         };
         let here = format!("{done}{}", part.name);
         let kind = match (&f.kind, part.index) {
@@ -380,15 +386,17 @@ pub fn find_key(parts: &[KeyPart]) -> Result<Field, String> {
 }
 
 /// The message of an unknown key `name` after the path `done`: the key of that name elsewhere
-/// in the schema, else the nearest at this level.
-fn unknown_path(done: &str, name: &str, fields: &[Field]) -> String {
+/// in the document schema `root`, else the nearest at this level.
+fn unknown_path(root: &[Field], done: &str, name: &str, fields: &[Field]) -> String {
     let table = if done.is_empty() {
         "at the top level of the scenario".to_string()
     } else {
         format!("in [{}]", done.trim_end_matches('.'))
     };
     let mut msg = format!("`{done}{name}` is not a key of the scenario: no `{name}` {table}");
-    let elsewhere: Vec<String> = key_rows()
+    let mut rows = Vec::new();
+    flatten(root, "", None, &mut rows);
+    let elsewhere: Vec<String> = rows
         .into_iter()
         .filter(|r| r.path.rsplit(['.', ']']).next() == Some(name))
         .map(|r| r.path.replace("[]", "[0]"))
