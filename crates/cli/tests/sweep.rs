@@ -198,3 +198,40 @@ fn an_invalid_sweep_is_refused_before_anything_is_written() {
     no_panic(&err);
     assert!(!out.exists());
 }
+
+#[test]
+fn check_of_an_element_test_sweep_checks_each_run_as_one_and_says_it_has_no_estimate() {
+    let example = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/sweep_cyclic_simple_shear.toml")
+        .display()
+        .to_string();
+    let o = quicksand(&["check", &example, "--no-calibrate"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        out.contains("sweep of 6 runs (grid over element_test.csr, deposit.seed)"),
+        "{out}"
+    );
+    assert!(out.contains("run_005_csr=0.15_seed=2"), "{out}");
+    assert!(
+        out.contains("6 of the runs are element tests") && out.contains("no cost estimate"),
+        "{out}"
+    );
+    // A key of an ordinary scenario is not a key of an element test: one located line.
+    let dir = tempfile::tempdir().unwrap();
+    let text_in = std::fs::read_to_string(&example).unwrap().replace(
+        "\"deposit.seed\" = [1, 2]",
+        "\"shaking.excitation.amplitude_g\" = [0.1]",
+    );
+    let bad = write(dir.path(), "bad.toml", &text_in);
+    let o = quicksand(&["check", &bad, "--no-calibrate"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    no_panic(&err);
+    let first = err.lines().next().unwrap();
+    assert!(
+        first.contains("sweep.values.shaking.excitation.amplitude_g: ")
+            && first.contains("no `shaking` at the top level"),
+        "{err}"
+    );
+}
