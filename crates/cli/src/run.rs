@@ -118,10 +118,10 @@ impl Watch {
             if self.last_bar.elapsed().as_secs_f64() >= 0.5 {
                 self.last_bar = Instant::now();
                 let rate = rate();
-                b.set_message(format!(
-                    "{rate:.0} steps/s, {:.1} MLUPS",
-                    rate * self.cells / 1e6
-                ));
+                b.set_message(match self.cells > 0.0 {
+                    true => format!("{rate:.0} steps/s, {:.1} MLUPS", rate * self.cells / 1e6),
+                    false => format!("{rate:.1} records/s"),
+                });
             }
         }
         if self.last.elapsed().as_secs_f64() < self.every_s || done == total || done == d0 {
@@ -129,13 +129,21 @@ impl Watch {
         }
         self.last = Instant::now();
         let rate = rate();
-        tracing::info!(
-            target: PROGRESS,
-            "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
-            100.0 * done as f64 / total as f64,
-            rate * self.cells / 1e6,
-            duration_text(total.saturating_sub(done) as f64 / rate)
-        );
+        if self.cells > 0.0 {
+            tracing::info!(
+                target: PROGRESS,
+                "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
+                100.0 * done as f64 / total as f64,
+                rate * self.cells / 1e6,
+                duration_text(total.saturating_sub(done) as f64 / rate)
+            );
+        } else {
+            // An element test (no lattice): records, and `total` only the most it may take.
+            tracing::info!(
+                target: PROGRESS,
+                "record {done} of at most {total}, {rate:.1} records/s"
+            );
+        }
     }
 }
 
