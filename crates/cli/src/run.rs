@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use quicksand_run::element_test::run_element_test;
+use quicksand_run::element_test::{run_element_test, ElementTestReport};
 use quicksand_run::job::{run_scenario, Finished};
 use quicksand_run::sweep::{run_sweep, same_sweep, SweepEvent, SWEEP_FILE};
 use quicksand_run::RunError;
@@ -118,10 +118,10 @@ impl Watch {
             if self.last_bar.elapsed().as_secs_f64() >= 0.5 {
                 self.last_bar = Instant::now();
                 let rate = rate();
-                b.set_message(format!(
-                    "{rate:.0} steps/s, {:.1} MLUPS",
-                    rate * self.cells / 1e6
-                ));
+                b.set_message(match self.cells > 0.0 {
+                    true => format!("{rate:.0} steps/s, {:.1} MLUPS", rate * self.cells / 1e6),
+                    false => format!("{rate:.1} records/s"),
+                });
             }
         }
         if self.last.elapsed().as_secs_f64() < self.every_s || done == total || done == d0 {
@@ -129,13 +129,21 @@ impl Watch {
         }
         self.last = Instant::now();
         let rate = rate();
-        tracing::info!(
-            target: PROGRESS,
-            "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
-            100.0 * done as f64 / total as f64,
-            rate * self.cells / 1e6,
-            duration_text(total.saturating_sub(done) as f64 / rate)
-        );
+        if self.cells > 0.0 {
+            tracing::info!(
+                target: PROGRESS,
+                "step {done}/{total} ({:.0} %), {rate:.0} steps/s, {:.1} MLUPS, ETA {}",
+                100.0 * done as f64 / total as f64,
+                rate * self.cells / 1e6,
+                duration_text(total.saturating_sub(done) as f64 / rate)
+            );
+        } else {
+            // An element test (no lattice): records, and `total` only the most it may take.
+            tracing::info!(
+                target: PROGRESS,
+                "record {done} of at most {total}, {rate:.1} records/s"
+            );
+        }
     }
 }
 
@@ -323,7 +331,27 @@ fn log_finished(report: &Finished) {
                 tracing::info!("Darcy permeability {k:.4e} m^2");
             }
         }
+        Finished::ElementTest(r) => log_element_test(r),
     }
+}
+
+/// The line a finished element test logs: its N_L by both criteria.
+fn log_element_test(r: &ElementTestReport) {
+    let s = &r.summary;
+    let cycles = |n: Option<f64>| n.map_or("not reached".to_string(), |n| format!("{n:.2}"));
+    tracing::info!(
+        "done: CSR {}, sigma'_v0 {:.1} Pa, porosity {:.3}: N_L {} by r_u >= {}, {} by \
+         double-amplitude strain >= {}; {} records in {:.1} s wall",
+        s.csr,
+        s.sigma_v0_pa,
+        s.porosity,
+        cycles(s.n_cycles_liquefaction_ru),
+        s.pore_pressure_ratio_limit,
+        cycles(s.n_cycles_liquefaction_strain),
+        s.double_amplitude_strain_limit,
+        r.records,
+        r.wall_s
+    );
 }
 
 /// `quicksand run` of a sweep: every run checked first (all refused at once when one is
@@ -384,7 +412,11 @@ fn run_sweep_file(a: RunArgs, text: &str) -> Result<ExitCode> {
         stop: Some(&STOP),
         settling: Some(&settling),
     };
-    let cells_of: Vec<f64> = runs.iter().map(|(_, s)| cells(s)).collect();
+    // An element test has no lattice: its progress is over records, not cells.
+    let cells_of: Vec<f64> = runs
+        .iter()
+        .map(|(_, d)| d.scenario().map_or(0.0, cells))
+        .collect();
     let mut events = |e: SweepEvent<'_>| match e {
         SweepEvent::Skipped { run } => {
             tracing::info!(
@@ -529,21 +561,7 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
             return Err(e);
         }
     };
-    let s = &r.summary;
-    let cycles = |n: Option<f64>| n.map_or("not reached".to_string(), |n| format!("{n:.2}"));
-    tracing::info!(
-        "done: CSR {}, sigma'_v0 {:.1} Pa, porosity {:.3}: N_L {} by r_u >= {}, {} by \
-         double-amplitude strain >= {}; {} records in {:.1} s wall",
-        s.csr,
-        s.sigma_v0_pa,
-        s.porosity,
-        cycles(s.n_cycles_liquefaction_ru),
-        s.pore_pressure_ratio_limit,
-        cycles(s.n_cycles_liquefaction_strain),
-        s.double_amplitude_strain_limit,
-        r.records,
-        r.wall_s
-    );
+    log_element_test(&r);
     tracing::info!("results in {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -553,7 +571,7 @@ fn run_element_test_scenario(a: &RunArgs, report: CheckReport) -> Result<ExitCod
 fn finished<T>(result: Result<T, RunError>) -> Result<std::result::Result<T, ExitCode>> {
     log::finish_bar();
     match result {
-        Err(e @ RunError::Interrupted { .. }) => {
+        Err(e @ (RunError::Interrupted { .. } | RunError::SweepStopped { .. })) => {
             tracing::warn!("{e}");
             Ok(Err(ExitCode::from(EXIT_INTERRUPTED)))
         }
