@@ -295,13 +295,12 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                 .num_threads(threads.unwrap_or_else(rayon::current_num_threads))
                 .build()
                 .context("cannot build the thread pool")?;
-            let work = std::env::temp_dir().join(format!(
-                "quicksand-bench-column-{}",
-                std::process::id()
-            ));
+            let work =
+                std::env::temp_dir().join(format!("quicksand-bench-column-{}", std::process::id()));
             std::fs::create_dir_all(&work)
                 .with_context(|| format!("cannot create {}", work.display()))?;
-            let r = pool.install(|| quicksand_run::bench::run_column_bench(steps, box_cells, &work));
+            let r =
+                pool.install(|| quicksand_run::bench::run_column_bench(steps, box_cells, &work));
             let _ = std::fs::remove_dir_all(&work);
             let r = r?;
             let p = r.parts_s;

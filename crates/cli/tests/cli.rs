@@ -677,3 +677,46 @@ fn bench_coupled_writes_its_rates_and_where_the_coupled_time_went() {
         "parts {sum} s of a {coupled_s} s run"
     );
 }
+
+#[test]
+fn bench_coupled_column_times_the_shaken_default_column_against_the_empty_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("c.json");
+    let o = quicksand()
+        .args([
+            "bench",
+            "coupled",
+            "--case",
+            "column",
+            "--steps",
+            "4",
+            "--box-cells",
+            "16",
+        ])
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("coupled column") && out.contains("empty 16^3 box"),
+        "{out}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["kind"], "coupled_column");
+    assert_eq!(v["steps"], 4);
+    let f = |k: &str| v[k].as_f64().unwrap();
+    assert!((f("ratio") - f("mlups") / f("empty_box_mlups")).abs() < 1e-12);
+    // The default column: its deposit at about 6 cells per grain diameter, fluid around it.
+    assert!((4.5..7.0).contains(&f("smallest_diameter_cells")), "{v}");
+    assert!(f("fluid_cells") > 0.0 && f("grains") > 100.0, "{v}");
+    // The model's parts happen inside the timed steps, with the shaking job's own work beside.
+    let parts = &v["parts_s"];
+    let sum: f64 = ["fluid_s", "coupling_s", "grains_s"]
+        .iter()
+        .map(|k| parts[k].as_f64().unwrap())
+        .sum();
+    assert!(sum > 0.0 && sum <= f("timed_s") * (1.0 + 1e-9), "{v}");
+}

@@ -99,10 +99,12 @@ pub fn run_column_bench(
     let p = model.grains().particles();
     let smallest = p.radius_m.iter().fold(f64::INFINITY, |a, &r| a.min(r));
     let collision: Collision = model.lattice().collision();
-    let empty = quicksand_lbm::bench::run::<f64, D3Q15, 15>(box_cells, 20, 5, collision)
-        .map_err(|e| RunError::Fluid {
-            origin: origin.to_string(),
-            source: e.into(),
+    let empty =
+        quicksand_lbm::bench::run::<f64, D3Q15, 15>(box_cells, 20, 5, collision).map_err(|e| {
+            RunError::Fluid {
+                origin: origin.to_string(),
+                source: e.into(),
+            }
         })?;
     let mlups = dims.cells() as f64 * (2 * pairs) as f64 / timed_s / 1e6;
     Ok(ColumnBenchReport {
