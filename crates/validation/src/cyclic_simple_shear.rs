@@ -27,6 +27,18 @@
 //!    0.05 is the scatter of the platen stress of a few hundred grains, a few per cent of
 //!    sigma'_v0 between records).
 //!
+//! Records of `css_csr_curve` (the CSR-N_L curve of `examples/sweep_cyclic_simple_shear.toml`:
+//! 1,000 grains in an 8 mm square cell, deposited with friction 0.3, period 0.15 s, sheared
+//! until both stop criteria are met, CSR 0.10, 0.12 and 0.15, seeds 1 and 2):
+//! - the exponent b of CSR = a N_L^-b fitted to the six (N_L, CSR) points by least squares in
+//!   log-log space, against 0.3 with an absolute tolerance of 0.1: the issue's range 0.2-0.4, which holds the
+//!   clean sands' b of about 0.34 (Idriss & Boulanger 2008, EERI MNO-12, Eq. 69 and their
+//!   Fig. 66 from cyclic simple shear and frozen-sample data) and the b of 0.25-0.4 of the
+//!   laboratory curves they summarise;
+//! - N_L falls as CSR rises: the largest ratio of the seeds' mean N_L at one CSR to that at the
+//!   next lower CSR, in [0, 1] (against 0.5, absolute tolerance 0.5);
+//! - the seeds' scatter is reported with the fit (means are compared, not single runs).
+//!
 //! Records of `css_seed_curve`:
 //! - r_u at N / N_L = 0.1, 0.2, ..., 0.9 against Seed, Martin & Lysmer (1976)'s curve
 //!   r_u = 1/2 + arcsin(2 (N / N_L)^(1/alpha) - 1) / pi with alpha = 0.7, tolerance 0.1 (the
@@ -64,6 +76,14 @@ pub fn cases() -> Vec<Case> {
             run: css_seed_curve,
             long: true,
         },
+        Case {
+            name: "css_csr_curve",
+            description: "constant-volume cyclic simple shear, 1,000 grains, CSR 0.10-0.15 over \
+                          two seeds: the fitted exponent b of CSR = a N_L^-b and N_L falling \
+                          with CSR",
+            run: css_csr_curve,
+            long: true,
+        },
     ]
 }
 
@@ -92,6 +112,74 @@ const LONG_CSR: f64 = 0.07;
 /// Cycle budget of the long case.
 const LONG_MAX_CYCLES: f64 = 40.0;
 
+/// CSRs of `css_csr_curve`.
+const CURVE_CSR: [f64; 3] = [0.10, 0.12, 0.15];
+/// Seeds of `css_csr_curve`.
+const CURVE_SEEDS: [u64; 2] = [1, 2];
+
+/// The CSR-N_L curve case.
+pub fn css_csr_curve() -> Vec<CaseResult> {
+    let case = "css_csr_curve";
+    let mut points = Vec::new();
+    let mut means = Vec::new();
+    for &csr in &CURVE_CSR {
+        let mut n_ls = Vec::new();
+        for &seed in &CURVE_SEEDS {
+            let r = match shear(1000, Some(0.008), Some(0.3), csr, 0.15, 30.0, seed, true) {
+                Ok(r) => r,
+                Err(e) => return vec![failed(case, &e.to_string())],
+            };
+            let Some(n_l) = r.summary.n_cycles_liquefaction_ru else {
+                return vec![failed(
+                    case,
+                    &format!(
+                        "CSR {csr}, seed {seed}: r_u did not reach 0.95 in {} cycles",
+                        r.summary.cycles_run
+                    ),
+                )];
+            };
+            n_ls.push(n_l);
+            points.push((n_l, csr));
+        }
+        let mean = n_ls.iter().sum::<f64>() / n_ls.len() as f64;
+        means.push((csr, mean, n_ls));
+    }
+    let Some(fit) = quicksand_run::sweep::fit::fit_power_law(&points) else {
+        return vec![failed(case, "no power law to fit: every N_L the same")];
+    };
+    let scatter: Vec<String> = means
+        .iter()
+        .map(|(c, m, n)| format!("CSR {c}: mean {m:.2} of {n:.2?}"))
+        .collect();
+    let ratio = means
+        .windows(2)
+        .map(|w| w[1].1 / w[0].1)
+        .fold(0.0f64, f64::max);
+    vec![
+        CaseResult::with_error(
+            case,
+            &format!(
+                "exponent b of CSR = a N_L^-b, in [0.2, 0.4] (a {:.3}, R^2 {:.2}; {})",
+                fit.a,
+                fit.r_squared.unwrap_or(f64::NAN),
+                scatter.join("; ")
+            ),
+            fit.b,
+            0.3,
+            (fit.b - 0.3).abs(),
+            0.1,
+        ),
+        CaseResult::with_error(
+            case,
+            "largest ratio of mean N_L at a CSR to that at the next lower CSR, in [0, 1]",
+            ratio,
+            0.5,
+            (ratio - 0.5).abs(),
+            0.5,
+        ),
+    ]
+}
+
 /// The quick case.
 pub fn css_constant_volume() -> Vec<CaseResult> {
     let case = "css_constant_volume";
@@ -103,6 +191,7 @@ pub fn css_constant_volume() -> Vec<CaseResult> {
         QUICK_PERIOD_S,
         QUICK_MAX_CYCLES,
         1,
+        false,
     ) {
         Ok(r) => quick_records(case, &r),
         Err(e) => vec![failed(case, &e.to_string())],
@@ -120,6 +209,7 @@ pub fn css_seed_curve() -> Vec<CaseResult> {
         LONG_PERIOD_S,
         LONG_MAX_CYCLES,
         1,
+        false,
     ) {
         Ok(r) => seed_records(case, &r),
         Err(e) => vec![failed(case, &e.to_string())],
@@ -140,7 +230,9 @@ fn failed(case: &str, message: &str) -> CaseResult {
 /// Prepares the default column's deposit with `grains` grains and seed `seed` (in a square
 /// cell of side `cell_m`, the default column's 6 mm when `None`; deposited with
 /// `deposition_friction`, the default column's 0.5 when `None`), and runs the test at `csr`
-/// with period `period_s` for at most `max_cycles`.
+/// with period `period_s` for at most `max_cycles` (until both stop criteria are met with
+/// `stop_after_both`).
+#[allow(clippy::too_many_arguments)]
 pub fn shear(
     grains: usize,
     cell_m: Option<f64>,
@@ -149,6 +241,7 @@ pub fn shear(
     period_s: f64,
     max_cycles: f64,
     seed: u64,
+    stop_after_both: bool,
 ) -> Result<CyclicSimpleShear, Box<dyn std::error::Error>> {
     let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
     let mut spec = scenario.deposit_spec("default.toml")?;
@@ -176,7 +269,8 @@ pub fn shear(
     let sys = element_system(&prepared.deposit, material, law, 0.15)?;
     let mut cell = CellSpec::new(SIGMA_V0_PA, 2.0, 0.002);
     cell.stress_tolerance = 0.005;
-    let test_spec = CyclicSimpleShearSpec::new(cell, csr, period_s, max_cycles);
+    let mut test_spec = CyclicSimpleShearSpec::new(cell, csr, period_s, max_cycles);
+    test_spec.stop_after_both = stop_after_both;
     let test = CyclicSimpleShearTest::begin(sys, stats.base_level_m, stats.d50_m, &test_spec)?;
     Ok(test.run_to_end()?)
 }

@@ -13,3 +13,9 @@ fn css_constant_volume() {
 fn css_seed_curve() {
     assert_case_passes("css_seed_curve");
 }
+
+#[test]
+#[ignore = "long: six 1,000-grain tests at three CSRs and two seeds"]
+fn css_csr_curve() {
+    assert_case_passes("css_csr_curve");
+}
