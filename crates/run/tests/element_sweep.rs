@@ -4,15 +4,15 @@
 //! distinct N_L, and a sweep stopped during an element test resumed as a whole: the finished
 //! run skipped, the stopped one started again from its beginning (it has no checkpoints).
 
-use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use quicksand_run::sweep::results::{CURVE_PLOT_FILE, RESULTS_FILE, SUMMARY_FILE};
-use quicksand_run::sweep::{run_sweep, SweepEvent, SweepOutcome, FINISHED_MARK};
-use quicksand_run::{RunControl, RunError};
+use quicksand_run::sweep::{SweepOutcome, FINISHED_MARK};
+use quicksand_run::RunError;
 use quicksand_scenario::check::sweep::check_sweep_text;
 use quicksand_scenario::cost::ThroughputChoice;
+
+mod common;
 
 /// 300 grains of the default sand in a 6 mm cell, sheared at two large CSRs for at most
 /// 6 cycles of 20 records each, until both criteria are reached (at CSR 0.2 the strain one
@@ -43,8 +43,8 @@ gradation = { kind = "uniform", min_diameter_m = 0.9e-3, max_diameter_m = 1.1e-3
 
 const FOLDERS: [&str; 2] = ["run_000_csr=0.12", "run_001_csr=0.2"];
 
-/// Runs `SWEEP` into `out`; `stop` is raised once run `stop_in` has done `stop_at` records.
-/// Returns the outcome and the events as words.
+/// Runs `SWEEP` into `out` (`common::sweep`), after checking that both runs are element tests;
+/// `stop` is raised once run `stop_in.0` has done `stop_in.1` records.
 fn sweep(
     out: &Path,
     resume: bool,
@@ -53,45 +53,7 @@ fn sweep(
     let report = check_sweep_text(SWEEP, "sweep.toml", ThroughputChoice::Skip);
     assert!(report.runnable(), "{:?}", report.problems);
     assert_eq!(report.element_test_runs, 2);
-    let keys = report.keys.clone();
-    let runs = report.into_runnable().unwrap();
-    let stop = AtomicBool::new(false);
-    let current = Cell::new(usize::MAX);
-    let mut said = Vec::new();
-    let mut events = |e: SweepEvent<'_>| match e {
-        SweepEvent::Skipped { run } => said.push(format!("skipped {}", run.index)),
-        SweepEvent::Starting { run, resumed } => {
-            current.set(run.index);
-            said.push(format!(
-                "{} {}",
-                if resumed { "resumed" } else { "started" },
-                run.index
-            ));
-        }
-        SweepEvent::Finished { run, .. } => said.push(format!("finished {}", run.index)),
-    };
-    let mut progress = |done: u64, _| {
-        if stop_in.is_some_and(|(run, at)| run == current.get() && done >= at) {
-            stop.store(true, Ordering::Relaxed);
-        }
-    };
-    let control = RunControl {
-        resume,
-        stop: Some(&stop),
-        settling: None,
-    };
-    let r = run_sweep(
-        SWEEP,
-        "sweep.toml",
-        &runs,
-        &keys,
-        Path::new("."),
-        out,
-        &mut progress,
-        control,
-        &mut events,
-    );
-    (r, said)
+    common::sweep(SWEEP, out, resume, stop_in)
 }
 
 /// The rows of a CSV file without quoted fields, by column name.

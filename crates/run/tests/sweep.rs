@@ -3,16 +3,15 @@
 //! with the files of the sweep that never stopped; a folder of another sweep is refused; and
 //! docs/outputs.md names the sweep's files and summary keys.
 
-use std::cell::Cell;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use quicksand_run::sweep::results::CURVE_PLOT_FILE;
-use quicksand_run::sweep::{run_sweep, SweepEvent, SweepOutcome, INDEX_FILE, SWEEP_FILE};
-use quicksand_run::{RunControl, RunError};
-use quicksand_scenario::check::sweep::check_sweep_text;
-use quicksand_scenario::cost::ThroughputChoice;
+use quicksand_run::sweep::{INDEX_FILE, SWEEP_FILE};
+use quicksand_run::RunError;
+
+mod common;
+use common::sweep;
 
 const SWEEP: &str = r#"
 [sweep.values]
@@ -39,56 +38,6 @@ const FOLDERS: [&str; 2] = [
     "run_000_body_force_n_m3=1.0+0.0+0.0",
     "run_001_body_force_n_m3=2.0+0.0+0.0",
 ];
-
-/// Runs `text` into `out`; `stop` is raised once run `stop_in` has done `stop_at` steps.
-/// Returns the outcome and the events as words.
-fn sweep(
-    text: &str,
-    out: &Path,
-    resume: bool,
-    stop_in: Option<(usize, u64)>,
-) -> (Result<SweepOutcome, RunError>, Vec<String>) {
-    let report = check_sweep_text(text, "sweep.toml", ThroughputChoice::Skip);
-    let keys = report.keys.clone();
-    let runs = report.into_runnable().unwrap();
-    let stop = AtomicBool::new(false);
-    let current = Cell::new(usize::MAX);
-    let mut said = Vec::new();
-    let mut events = |e: SweepEvent<'_>| match e {
-        SweepEvent::Skipped { run } => said.push(format!("skipped {}", run.index)),
-        SweepEvent::Starting { run, resumed } => {
-            current.set(run.index);
-            said.push(format!(
-                "{} {}",
-                if resumed { "resumed" } else { "started" },
-                run.index
-            ));
-        }
-        SweepEvent::Finished { run, .. } => said.push(format!("finished {}", run.index)),
-    };
-    let mut progress = |done: u64, _| {
-        if stop_in.is_some_and(|(run, at)| run == current.get() && done >= at) {
-            stop.store(true, Ordering::Relaxed);
-        }
-    };
-    let control = RunControl {
-        resume,
-        stop: Some(&stop),
-        settling: None,
-    };
-    let r = run_sweep(
-        text,
-        "sweep.toml",
-        &runs,
-        &keys,
-        Path::new("."),
-        out,
-        &mut progress,
-        control,
-        &mut events,
-    );
-    (r, said)
-}
 
 /// The fields of a CSV line, a quoted field (with its quotes) as one.
 fn fields(line: &str) -> Vec<String> {

@@ -1,12 +1,17 @@
-//! Helpers shared by the coupled and shaking resume tests (each test file uses a part).
+//! Helpers shared by the resume and sweep tests (each test file uses a part).
 #![allow(dead_code)]
 
+use std::cell::Cell;
 use std::collections::BTreeMap;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use quicksand_run::coupled::run_coupled_with;
+use quicksand_run::sweep::{run_sweep, SweepEvent, SweepOutcome};
 use quicksand_run::RunControl;
 use quicksand_run::RunError;
+use quicksand_scenario::check::sweep::check_sweep_text;
+use quicksand_scenario::cost::ThroughputChoice;
 use quicksand_scenario::Scenario;
 
 /// Where a run is stopped, as by SIGINT.
@@ -82,4 +87,55 @@ pub fn assert_same_files(
             assert!(got[name] == *bytes, "{label}: {name} differs");
         }
     }
+}
+
+/// Runs the sweep `text` into `out`; `stop` is raised once run `stop_in.0` has reported
+/// `stop_in.1` steps (or records) of progress.
+/// Returns the outcome and the events as words.
+pub fn sweep(
+    text: &str,
+    out: &Path,
+    resume: bool,
+    stop_in: Option<(usize, u64)>,
+) -> (Result<SweepOutcome, RunError>, Vec<String>) {
+    let report = check_sweep_text(text, "sweep.toml", ThroughputChoice::Skip);
+    let keys = report.keys.clone();
+    let runs = report.into_runnable().unwrap();
+    let stop = AtomicBool::new(false);
+    let current = Cell::new(usize::MAX);
+    let mut said = Vec::new();
+    let mut events = |e: SweepEvent<'_>| match e {
+        SweepEvent::Skipped { run } => said.push(format!("skipped {}", run.index)),
+        SweepEvent::Starting { run, resumed } => {
+            current.set(run.index);
+            said.push(format!(
+                "{} {}",
+                if resumed { "resumed" } else { "started" },
+                run.index
+            ));
+        }
+        SweepEvent::Finished { run, .. } => said.push(format!("finished {}", run.index)),
+    };
+    let mut progress = |done: u64, _| {
+        if stop_in.is_some_and(|(run, at)| run == current.get() && done >= at) {
+            stop.store(true, Ordering::Relaxed);
+        }
+    };
+    let control = RunControl {
+        resume,
+        stop: Some(&stop),
+        settling: None,
+    };
+    let r = run_sweep(
+        text,
+        "sweep.toml",
+        &runs,
+        &keys,
+        Path::new("."),
+        out,
+        &mut progress,
+        control,
+        &mut events,
+    );
+    (r, said)
 }
