@@ -26,7 +26,10 @@ pub enum FaceBoundary {
     Periodic,
     /// Resting no-slip wall (half-way bounce-back).
     NoSlip,
-    /// Wall moving tangentially with velocity `velocity_lu` (lattice units, |u| << 1/sqrt(3)).
+    /// Wall moving with velocity `velocity_lu` (lattice units, |u| << 1/sqrt(3)), half-way
+    /// bounce-back with Ladd's moving-wall term. The wall keeps its position: a tangential
+    /// velocity drives a shear flow, a normal one passes the mass flux rho_0 u_n of a piston
+    /// (`Lattice::set_moving_wall_velocity_lu`).
     MovingWall {
         /// Wall velocity in lattice units (dx/dt).
         velocity_lu: [f64; 3],

@@ -50,6 +50,33 @@ impl SimdLevel {
     }
 }
 
+/// What [`Lattice::cover_cells_with`] does with the mass of the cells bodies cover and the
+/// cells it refills where they leave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CoverMass {
+    /// The covered cells' mass leaves the fluid and the refilled cells' mass is new, and the
+    /// moving-wall injection is kept: bodies placed into a prepared fluid displace their volume
+    /// of it out of the box, as if the box had been filled around them.
+    Displace,
+    /// Covered minus refilled mass, and the moving-wall injection, are returned as a uniform
+    /// density shift: the total fluid mass is conserved to rounding. In a closed box the mean
+    /// pressure then follows the number of fluid cells, so a body whose cell count changes as
+    /// it crosses the lattice (the staircase) changes the pressure by K_f dN / N_f.
+    Conserve,
+    /// The fluid keeps its density when the bodies' cell count changes: mass is conserved as
+    /// with `Conserve`, except that a net change of the number of covered cells (the
+    /// staircase of a grain crossing the lattice, or overlapping another) takes its cells out
+    /// of the fluid, or gives them to it, at the reference density 1. A rigid grain's volume
+    /// does not change as it moves, so a change of its cell count is no change of pore volume
+    /// and must make no pore pressure; the pore fluid is squeezed only by the bodies' moving
+    /// surfaces and by moving faces. The mass so taken out is counted
+    /// ([`Lattice::covering_mass`]); the mean density then stays where it was to
+    /// (rho - 1) dN / N_f, the second order.
+    #[default]
+    KeepDensity,
+}
+
 /// Geometry and physics of a lattice, all in lattice units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LatticeConfig {
@@ -87,6 +114,7 @@ pub struct Lattice<T: Real, S: Stencil<Q>, const Q: usize> {
     saved: Vec<Vec<aa::LinkScratch>>,
     partial: PartialCells,
     exchange: Vec<Vec<[f64; 7]>>,
+    covering_mass: f64,
     simd: SimdLevel,
     _stencil: PhantomData<S>,
 }
@@ -182,6 +210,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             saved: vec![Vec::new(); d.rows()],
             partial: PartialCells::default(),
             exchange: vec![Vec::new(); d.rows()],
+            covering_mass: 0.0,
             simd: SimdLevel::detect(),
             _stencil: PhantomData,
         };
@@ -197,6 +226,42 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
     /// Face boundaries.
     pub fn faces(&self) -> &[FaceBoundary; 6] {
         &self.faces
+    }
+
+    /// Sets the velocity (lattice units) of the moving wall on face `face` (0..6 as in
+    /// [`LatticeConfig::faces`]: x-, x+, y-, y+, z-, z+) from the next step on. The kernel reads
+    /// the wall velocity every step, so the plan is not rebuilt.
+    ///
+    /// A velocity component normal to the face is allowed: the wall stays at its lattice
+    /// position and Ladd's moving-wall term then lets the mass flux rho_0 u_n (per unit area
+    /// and time) through it, the fluid a piston at that face would displace. This is the
+    /// linear-acoustic (transpiration) model of a piston, valid while the wall's displacement
+    /// stays far below one cell (e.g. the platen of an undrained loading test, whose strain is
+    /// of order 1e-4).
+    pub fn set_moving_wall_velocity_lu(
+        &mut self,
+        face: usize,
+        velocity_lu: [f64; 3],
+    ) -> Result<(), LbmError> {
+        let speed = velocity_lu.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(speed.is_finite() && speed < 0.1) {
+            return Err(LbmError::InvalidParameter {
+                name: "velocity_lu",
+                value: speed,
+                allowed: "a finite wall speed below 0.1 in lattice units (Mach < 0.17)",
+            });
+        }
+        match self.faces.get_mut(face) {
+            Some(FaceBoundary::MovingWall { velocity_lu: v }) => {
+                *v = velocity_lu;
+                Ok(())
+            }
+            _ => Err(LbmError::InvalidParameter {
+                name: "face",
+                value: face as f64,
+                allowed: "a face (0..6) built as a moving wall",
+            }),
+        }
     }
 
     /// Collision operator.
@@ -408,25 +473,22 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
     /// Cells a body uncovers are refilled with the equilibrium at the body's surface velocity
     /// there and the mean density of the fluid cells around them (weights w_i); cells it covers
     /// give their momentum to the body (Aidun, Lu and Ding 1998, J. Fluid Mech. 373:287). The
-    /// mass that covering removes and refilling adds is returned to the fluid as a uniform
-    /// density shift (rest population of every fluid cell), so the total fluid mass is
-    /// conserved to rounding: in a closed box the fluid's mean density, and so the mean pore
-    /// pressure, then responds to the change of pore volume as an undrained pore fluid does. The
-    /// same shift takes back the mass the moving-wall corrections injected over the last step
-    /// pair ([`Lattice::injected_mass`]), so call this once per step pair.
-    /// Returns the momentum (lattice units) each body received, with its torque.
+    /// mass of covered and refilled cells is returned to the fluid as a uniform density shift
+    /// (rest population of every fluid cell), so the total fluid mass is conserved to rounding;
+    /// [`CoverMass`] names the alternatives. The same shift takes back the mass the moving-wall
+    /// corrections injected over the last step pair ([`Lattice::injected_mass`]), so call this
+    /// once per step pair. Returns the momentum (lattice units) each body received, with its
+    /// torque.
     pub fn cover_cells(&mut self, cover: &[u32]) -> Result<Vec<BodyLoad>, LbmError> {
-        self.cover_cells_with(cover, true)
+        self.cover_cells_with(cover, CoverMass::Conserve)
     }
 
-    /// [`Lattice::cover_cells`], choosing whether the mass of covered and refilled cells is
-    /// returned to the fluid (`conserve_mass`). Placing bodies into a prepared fluid at the start
-    /// passes `false`: the bodies displace their volume of fluid out of the box, as if the box
-    /// had been filled around them, so the fluid stays at its reference density.
+    /// [`Lattice::cover_cells`], choosing what happens to the mass of the covered and refilled
+    /// cells (`mass`).
     pub fn cover_cells_with(
         &mut self,
         cover: &[u32],
-        conserve_mass: bool,
+        mass: CoverMass,
     ) -> Result<Vec<BodyLoad>, LbmError> {
         let d = self.dims;
         if cover.len() != d.cells() {
@@ -558,11 +620,17 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             );
             self.plan_dirty = true;
         }
-        if conserve_mass {
-            mass_change -= self.injected_mass();
-        }
-        if conserve_mass && mass_change != 0.0 {
-            self.shift_density(mass_change);
+        let returned = match mass {
+            CoverMass::Displace => 0.0,
+            CoverMass::Conserve => mass_change - self.injected_mass(),
+            CoverMass::KeepDensity => {
+                let net = covered.len() as f64 - uncovered.len() as f64;
+                self.covering_mass += net;
+                mass_change - net - self.injected_mass()
+            }
+        };
+        if returned != 0.0 {
+            self.shift_density(returned);
         }
         Ok(loads)
     }
@@ -732,6 +800,13 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             .map(|sums| sums.iter().map(|s| s[6]).sum())
             .collect();
         pairwise_sum(&per_row)
+    }
+
+    /// Fluid mass (lattice units) that [`CoverMass::KeepDensity`] updates took out of the fluid
+    /// with the net change of the covered cells' number (one per cell) since this lattice was
+    /// built or restored: the lattice's total mass plus this is conserved to rounding.
+    pub fn covering_mass(&self) -> f64 {
+        self.covering_mass
     }
 
     /// Mean force and torque per time step the fluid exerted on each body over the last two

@@ -19,7 +19,7 @@
 use glam::DVec3;
 use quicksand_coupling::{CouplingError, Grid, HydroLoad, Lubrication};
 use quicksand_dem::{DemError, System};
-use quicksand_lbm::{guard, BodySurface, LatticeD3Q15};
+use quicksand_lbm::{guard, BodySurface, CoverMass, LatticeD3Q15};
 use quicksand_units::LatticeUnits;
 use thiserror::Error;
 
@@ -66,6 +66,10 @@ pub struct CoupledSettings {
     /// Normal lubrication correction of gaps below the lattice's resolution (default: none;
     /// `quicksand_coupling::lubrication`, docs/coupling.md "Close-contact correction").
     pub lubrication: Option<Lubrication>,
+    /// What covering and refilling nodes do with their mass with momentum exchange (default:
+    /// the fluid keeps its density, `quicksand_lbm::CoverMass::KeepDensity`; docs/coupling.md,
+    /// "Covering and uncovering").
+    pub cover_mass: CoverMass,
 }
 
 impl Default for CoupledSettings {
@@ -78,6 +82,7 @@ impl Default for CoupledSettings {
             method: CouplingMethod::default(),
             surface: BodySurface::default(),
             lubrication: None,
+            cover_mass: CoverMass::default(),
         }
     }
 }
@@ -144,6 +149,7 @@ impl CoupledModel {
                 grid,
                 settings.cover_impulse,
                 settings.surface,
+                settings.cover_mass,
             ),
             settings,
             sub_steps,
@@ -249,6 +255,20 @@ impl CoupledModel {
     pub fn set_base_acceleration_m_s2(&mut self, a: DVec3) {
         self.base_acceleration_m_s2 = a;
         self.apply_fluid_body_force();
+    }
+
+    /// Sets the velocity (m/s) of the lattice's moving-wall face `face` (0..6: x-, x+, y-, y+,
+    /// z-, z+) from the next step on, e.g. to follow a DEM platen. A normal component makes
+    /// the face a piston of sub-cell stroke (`quicksand_lbm::Lattice::set_moving_wall_velocity_lu`).
+    pub fn set_moving_wall_velocity_m_s(
+        &mut self,
+        face: usize,
+        velocity_m_s: DVec3,
+    ) -> Result<(), CoupledError> {
+        let u = self.mex.grid().units;
+        self.lattice
+            .set_moving_wall_velocity_lu(face, velocity_m_s.to_array().map(|v| u.velocity_lu(v)))
+            .map_err(|e| CoupledError::Fluid(SimError::Fluid(e)))
     }
 
     /// The base acceleration of [`Self::set_base_acceleration_m_s2`] (m/s^2).

@@ -31,20 +31,22 @@ pub enum Coupler {
 }
 
 impl Coupler {
-    /// The coupling of `method` for a lattice placed by `grid`; `cover_impulse` and `surface`
-    /// as [`MomentumExchange::cover_impulse`] and [`MomentumExchange::surface`] (momentum
-    /// exchange only).
+    /// The coupling of `method` for a lattice placed by `grid`; `cover_impulse`, `surface` and
+    /// `cover_mass` as [`MomentumExchange::cover_impulse`], [`MomentumExchange::surface`] and
+    /// [`MomentumExchange::cover_mass`] (momentum exchange only).
     pub fn new(
         method: CouplingMethod,
         grid: Grid,
         cover_impulse: bool,
         surface: quicksand_lbm::BodySurface,
+        cover_mass: quicksand_lbm::CoverMass,
     ) -> Self {
         match method {
             CouplingMethod::MomentumExchange => {
                 let mut m = MomentumExchange::new(grid);
                 m.cover_impulse = cover_impulse;
                 m.surface = surface;
+                m.cover_mass = cover_mass;
                 Coupler::MomentumExchange(m)
             }
             CouplingMethod::PartiallySaturatedCells => {

@@ -1,14 +1,17 @@
 //! Long-run health of the coupled model (issue 7, item 6): in a closed box of fluid with grains
-//! that move, bounce off the walls and each other and come to rest on the base, the covering and
-//! uncovering of nodes and the moving-wall corrections at the grains' contacts keep the total
-//! fluid mass constant to 1e-10 relative. The quick test runs 4,000 fluid steps; the full
-//! 100,000-step run is `#[ignore]`d:
+//! that move, bounce off the walls and each other and come to rest on the base, nothing leaks
+//! fluid mass to 1e-10 relative. With `CoverMass::Conserve` the total fluid mass itself is
+//! constant; with the default `CoverMass::KeepDensity` it is the total mass plus what covering
+//! took out and refilling put in (`Lattice::covering_mass`), and the box's mean density stays
+//! at its reference within the mass of one cell: the grains' volume does not change, so
+//! neither may the pore fluid's pressure, whatever their cell counts do. The quick test runs
+//! 4,000 fluid steps; the full 100,000-step run is `#[ignore]`d:
 //! `cargo test --release -p quicksand-sim --test mass_conservation -- --ignored`.
 
 use quicksand_dem::{
     ContactLaw, DVec3, DemConfig, Material, PairContactLaw, ParticleSpec, System, Wall,
 };
-use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
+use quicksand_lbm::{Collision, CoverMass, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
 use quicksand_sim::{CoupledModel, CoupledSettings};
 use quicksand_units::LatticeUnits;
 
@@ -17,7 +20,7 @@ const DX: f64 = 1e-4;
 /// Relative mass drift allowed (issue 7).
 const TOL: f64 = 1e-10;
 
-fn model() -> CoupledModel {
+fn model(cover_mass: CoverMass) -> CoupledModel {
     let tau: f64 = 0.6;
     let u = LatticeUnits {
         dx_m: DX,
@@ -77,47 +80,93 @@ fn model() -> CoupledModel {
         walls,
     )
     .unwrap();
-    CoupledModel::new(lattice, u, DVec3::ZERO, sys, CoupledSettings::default()).unwrap()
+    let settings = CoupledSettings {
+        cover_mass,
+        ..CoupledSettings::default()
+    };
+    CoupledModel::new(lattice, u, DVec3::ZERO, sys, settings).unwrap()
 }
 
-/// Runs `steps` fluid steps; returns the largest relative mass drift seen (the mass the last
-/// pair's corrections injected counts as returned, as it is at the next coupled step) and how
-/// many cells changed hands, to show that the grains really moved across the lattice.
-fn run(steps: usize) -> (f64, f64) {
-    let mut m = model();
+/// What a run shows: the largest relative mass drift (the mass the last pair's corrections
+/// injected counts as returned, as it is at the next coupled step; with `KeepDensity` the
+/// covering account is added back), the largest departure of the mean fluid density from its
+/// reference, in units of one cell's mass spread over the fluid (1 / N_f), and how many cells
+/// changed hands, to show that the grains really moved across the lattice.
+struct Run {
+    drift: f64,
+    density_cells: f64,
+    moved: f64,
+}
+
+fn run(steps: usize, cover_mass: CoverMass) -> Run {
+    let mut m = model(cover_mass);
     let m0 = m.lattice().total_mass();
+    let n0 = m.lattice().fluid_cells() as f64;
     let start = m.lattice().owners().to_vec();
-    let mut worst = 0.0f64;
-    let mut moved = 0.0f64;
+    let mut out = Run {
+        drift: 0.0,
+        density_cells: 0.0,
+        moved: 0.0,
+    };
     for _ in 0..steps / 2 {
         m.step().unwrap();
         let lat = m.lattice();
         let mass = lat.total_mass() - lat.injected_mass();
-        worst = worst.max((mass / m0 - 1.0).abs());
+        let nf = lat.fluid_cells() as f64;
+        out.drift = out
+            .drift
+            .max(((mass + lat.covering_mass()) / m0 - 1.0).abs());
+        out.density_cells = out.density_cells.max((mass / nf - m0 / n0).abs() * nf);
         let changed = lat
             .owners()
             .iter()
             .zip(&start)
             .filter(|(a, b)| a != b)
             .count();
-        moved = moved.max(changed as f64);
+        out.moved = out.moved.max(changed as f64);
     }
-    (worst, moved)
+    out
+}
+
+fn check(r: &Run, cover_mass: CoverMass) {
+    assert!(
+        r.moved > 200.0,
+        "the grains should cross many nodes, {}",
+        r.moved
+    );
+    assert!(r.drift < TOL, "relative mass drift {:e}", r.drift);
+    if cover_mass == CoverMass::KeepDensity {
+        assert!(
+            r.density_cells < 1.0,
+            "mean density moved by {} cells' mass",
+            r.density_cells
+        );
+    }
 }
 
 #[test]
 fn closed_box_with_moving_grains_conserves_fluid_mass() {
-    let (drift, moved) = run(4_000);
-    println!("relative mass drift {drift:e} over 4,000 steps, up to {moved} cells changed owner");
-    assert!(moved > 200.0, "the grains should cross many nodes, {moved}");
-    assert!(drift < TOL, "relative mass drift {drift:e}");
+    for cover_mass in [CoverMass::Conserve, CoverMass::KeepDensity] {
+        let r = run(4_000, cover_mass);
+        println!(
+            "{cover_mass:?}: relative mass drift {:e} over 4,000 steps, mean density moved by \
+             {:.3} cells' mass, up to {} cells changed owner",
+            r.drift, r.density_cells, r.moved
+        );
+        check(&r, cover_mass);
+    }
 }
 
 #[test]
-#[ignore = "long: 100,000 fluid steps (about a minute)"]
+#[ignore = "long: 100,000 fluid steps, twice (about two minutes)"]
 fn closed_box_with_moving_grains_conserves_fluid_mass_100k_steps() {
-    let (drift, moved) = run(100_000);
-    println!("relative mass drift {drift:e} over 100,000 steps, up to {moved} cells changed owner");
-    assert!(moved > 200.0);
-    assert!(drift < TOL, "relative mass drift {drift:e}");
+    for cover_mass in [CoverMass::Conserve, CoverMass::KeepDensity] {
+        let r = run(100_000, cover_mass);
+        println!(
+            "{cover_mass:?}: relative mass drift {:e} over 100,000 steps, mean density moved \
+             by {:.3} cells' mass, up to {} cells changed owner",
+            r.drift, r.density_cells, r.moved
+        );
+        check(&r, cover_mass);
+    }
 }

@@ -19,6 +19,7 @@ pub mod excitation;
 pub mod gradation;
 pub mod layers;
 pub mod oedometer;
+pub mod poromechanics;
 pub mod scaling;
 pub mod shaking;
 pub mod shear_probe;

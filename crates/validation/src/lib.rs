@@ -7,6 +7,7 @@ pub mod dem;
 pub mod error;
 pub mod fluid;
 pub mod oedometer;
+pub mod poromechanics;
 pub mod report;
 pub mod soil;
 
@@ -21,6 +22,7 @@ pub fn all_cases() -> Vec<Case> {
     cases.extend(coupled::cases());
     cases.extend(oedometer::cases());
     cases.extend(cyclic_simple_shear::cases());
+    cases.extend(poromechanics::cases());
     cases
 }
 

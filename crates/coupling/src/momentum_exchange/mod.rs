@@ -5,8 +5,9 @@
 //! 1. [`MomentumExchange::prepare`] converts every grain's position, velocity and spin to
 //!    lattice units, refuses grains that move too fast for the bounce-back, and re-maps the
 //!    nodes the grains cover. Nodes a grain uncovers are refilled with the equilibrium at the
-//!    grain's surface velocity and the surrounding fluid density; the fluid mass is kept exact by
-//!    a uniform density shift (`Lattice::cover_cells`).
+//!    grain's surface velocity and the surrounding fluid density; the fluid keeps its density
+//!    (covered nodes' mass leaves with them) and only the mass of the moving-wall corrections is
+//!    returned, by default ([`MomentumExchange::cover_mass`], `quicksand_lbm::CoverMass`).
 //! 2. The caller advances the fluid two steps: links into a grain bounce back with Ladd's
 //!    moving-wall correction at the link midpoint, and each link's exchanged momentum is summed
 //!    in the Galilean-invariant form of Wen et al. (2014, J. Comput. Phys. 266:161).
@@ -21,7 +22,9 @@
 
 use glam::DVec3;
 use quicksand_dem::Particles;
-use quicksand_lbm::{BodyLoad, BodyMotion, BodySurface, Lattice, Real, Stencil, NO_BODY};
+use quicksand_lbm::{
+    BodyLoad, BodyMotion, BodySurface, CoverMass, Lattice, Real, Stencil, NO_BODY,
+};
 
 use crate::mapping::{map_grains, MapScratch};
 use crate::{CouplingError, Grid};
@@ -72,6 +75,10 @@ pub struct MomentumExchange {
     /// Re = 1, the sphere moving at 0.01 lattice units obliquely: largest deviation of the force
     /// from its mean 15 % with it, 3.4 % without; the mean drag moved by 0.2 %).
     pub cover_impulse: bool,
+    /// What covering and refilling do with the nodes' mass (default: the fluid keeps its
+    /// density, `quicksand_lbm::CoverMass::KeepDensity`; docs/coupling.md, "Covering and
+    /// uncovering").
+    pub cover_mass: CoverMass,
 }
 
 impl MomentumExchange {
@@ -88,6 +95,7 @@ impl MomentumExchange {
             max_surface_speed_lu: DEFAULT_MAX_SURFACE_SPEED_LU,
             min_radius_cells: DEFAULT_MIN_RADIUS_CELLS,
             cover_impulse: false,
+            cover_mass: CoverMass::default(),
         }
     }
 
@@ -103,7 +111,7 @@ impl MomentumExchange {
         lattice: &mut Lattice<T, S, Q>,
         grains: &Particles,
     ) -> Result<(), CouplingError> {
-        self.map(lattice, grains, false)
+        self.map(lattice, grains, CoverMass::Displace)
     }
 
     /// Starts an interval: sets the grains' kinematics on the lattice and re-maps covered nodes.
@@ -113,14 +121,14 @@ impl MomentumExchange {
         lattice: &mut Lattice<T, S, Q>,
         grains: &Particles,
     ) -> Result<(), CouplingError> {
-        self.map(lattice, grains, true)
+        self.map(lattice, grains, self.cover_mass)
     }
 
     fn map<T: Real, S: Stencil<Q>, const Q: usize>(
         &mut self,
         lattice: &mut Lattice<T, S, Q>,
         grains: &Particles,
-        conserve_mass: bool,
+        mass: CoverMass,
     ) -> Result<(), CouplingError> {
         self.grid.body_motions(
             grains,
@@ -137,7 +145,7 @@ impl MomentumExchange {
         lattice.set_body_radii(&self.radius_lu);
         lattice.set_body_surface(self.surface);
         map_grains(&self.grid, grains, &mut self.cover, &mut self.scratch);
-        self.impulse = lattice.cover_cells_with(&self.cover, conserve_mass)?;
+        self.impulse = lattice.cover_cells_with(&self.cover, mass)?;
         Ok(())
     }
 

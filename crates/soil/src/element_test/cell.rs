@@ -195,33 +195,37 @@ pub(crate) struct BoundaryForces {
     pub base_n: DVec3,
 }
 
-/// A consolidated specimen with glued platen and base layers, ready to be sheared.
+/// A deposit consolidated one-dimensionally under a smooth platen: a DEM wall of the grains'
+/// material on top of the grains, held by its servo at the target stress when it stopped. The
+/// wall is a DEM wall only; a lattice built around the grains does not see it, so as the top of
+/// a saturated specimen it is a permeable (porous-stone) platen.
 #[derive(Debug, Clone)]
-pub struct ShearCell {
-    pub(crate) sys: System,
-    /// Mean centre height of the platen's grains (m).
-    pub(crate) platen_z_m: f64,
-    /// Mean centre height of the glued base grains (m).
-    pub(crate) base_z_m: f64,
-    pub(crate) area_m2: f64,
-    /// Porosity between the glued layers after consolidation (-).
-    pub porosity: f64,
-    /// Vertical stress on the platen when the layers were glued (Pa).
-    pub consolidated_stress_pa: f64,
-    /// Free grains (the specimen proper).
-    pub free_grains: usize,
-    /// Grains glued to the platen.
-    pub platen_grains: usize,
+pub struct Consolidated {
+    /// The grains and walls, gravity off, with the consolidation's local damping.
+    pub sys: System,
+    /// Index of the platen wall in `sys`.
+    pub wall: usize,
+    /// Height of the platen's face (m).
+    pub platen_z_m: f64,
+    /// The platen's displacement from where it was placed (m, upward positive): its
+    /// `WallMotion::Table` displacement, from which a later motion must continue.
+    pub displacement_m: f64,
+    /// Base level of the specimen (m).
+    pub base_level_m: f64,
+    /// Median grain diameter the consolidation was given (m).
+    pub d50_m: f64,
+    /// Plan area of the cell (m^2).
+    pub area_m2: f64,
     /// Simulated consolidation time (s).
     pub consolidation_time_s: f64,
 }
 
-impl ShearCell {
-    /// Consolidates the grains of `sys` (an [`element_system`], or any laterally periodic
-    /// system on a base at `base_level_m`, whose gravity is switched off here) to
-    /// `spec.sigma_v0_pa` and glues the platen and base layers; `d50_m` sets the layers'
-    /// thickness.
-    pub fn consolidate(
+impl Consolidated {
+    /// Consolidates the grains of `sys` (laterally periodic on a base at `base_level_m`; gravity
+    /// is switched off here) to `spec.sigma_v0_pa` under a smooth platen placed on the highest
+    /// free grain, by the velocity servo of the module's documentation. `spec`'s platen layer
+    /// thickness sets only the check that the specimen is at least four such layers high.
+    pub fn under_platen(
         sys: System,
         base_level_m: f64,
         d50_m: f64,
@@ -304,8 +308,67 @@ impl ShearCell {
                 });
             }
         }
-        let consolidation_time_s = sys.time_s() - t0;
-        let wall_z = top + u;
+        Ok(Self {
+            platen_z_m: top + u,
+            displacement_m: u,
+            consolidation_time_s: sys.time_s() - t0,
+            sys,
+            wall,
+            base_level_m,
+            d50_m,
+            area_m2: area,
+        })
+    }
+
+    /// Vertical stress on the platen at the last force evaluation (Pa, compression positive).
+    pub fn platen_stress_pa(&self) -> f64 {
+        self.sys.wall_forces_n()[self.wall].z / self.area_m2
+    }
+}
+
+/// A consolidated specimen with glued platen and base layers, ready to be sheared.
+#[derive(Debug, Clone)]
+pub struct ShearCell {
+    pub(crate) sys: System,
+    /// Mean centre height of the platen's grains (m).
+    pub(crate) platen_z_m: f64,
+    /// Mean centre height of the glued base grains (m).
+    pub(crate) base_z_m: f64,
+    pub(crate) area_m2: f64,
+    /// Porosity between the glued layers after consolidation (-).
+    pub porosity: f64,
+    /// Vertical stress on the platen when the layers were glued (Pa).
+    pub consolidated_stress_pa: f64,
+    /// Free grains (the specimen proper).
+    pub free_grains: usize,
+    /// Grains glued to the platen.
+    pub platen_grains: usize,
+    /// Simulated consolidation time (s).
+    pub consolidation_time_s: f64,
+}
+
+impl ShearCell {
+    /// Consolidates the grains of `sys` (an [`element_system`], or any laterally periodic
+    /// system on a base at `base_level_m`, whose gravity is switched off here) to
+    /// `spec.sigma_v0_pa` and glues the platen and base layers; `d50_m` sets the layers'
+    /// thickness.
+    pub fn consolidate(
+        sys: System,
+        base_level_m: f64,
+        d50_m: f64,
+        spec: &CellSpec,
+    ) -> Result<Self, SoilError> {
+        let consolidated = Consolidated::under_platen(sys, base_level_m, d50_m, spec)?;
+        let consolidation_time_s = consolidated.consolidation_time_s;
+        let Consolidated {
+            mut sys,
+            wall,
+            platen_z_m: wall_z,
+            displacement_m: u,
+            area_m2: area,
+            ..
+        } = consolidated;
+        let dt = sys.config().time_step_s;
         let t = sys.time_s();
         sys.set_wall_motion(
             wall,

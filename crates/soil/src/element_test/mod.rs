@@ -12,7 +12,7 @@ pub mod cell;
 pub mod cyclic_simple_shear;
 pub mod liquefaction;
 
-pub use cell::{element_system, CellSpec, ShearCell};
+pub use cell::{element_system, CellSpec, Consolidated, ShearCell};
 pub use cyclic_simple_shear::{
     cyclic_simple_shear, invariants, CyclicSimpleShear, CyclicSimpleShearSpec,
     CyclicSimpleShearTest, Drainage, ShearSample, StopReason,

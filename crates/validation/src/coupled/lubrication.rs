@@ -128,7 +128,7 @@ fn lattice_lambda(h_over_a: f64) -> Result<f64, ValidationError> {
             }
         })
         .collect();
-    lat.cover_cells_with(&cover, false)?;
+    lat.cover_cells_with(&cover, quicksand_lbm::CoverMass::Displace)?;
     let nu = (TAU - 0.5) / 3.0;
     let scale = 6.0 * std::f64::consts::PI * nu * RADIUS * SPEED;
     let mut last = f64::NAN;
