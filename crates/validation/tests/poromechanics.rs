@@ -6,3 +6,9 @@ use quicksand_validation::assert_case_passes;
 fn skempton_b() {
     assert_case_passes("skempton_b");
 }
+
+#[test]
+#[ignore = "long, and a known failure (docs/validation.md): Terzaghi's consolidation, about 80 s"]
+fn terzaghi_consolidation() {
+    assert_case_passes("terzaghi_consolidation");
+}

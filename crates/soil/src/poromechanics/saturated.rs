@@ -41,6 +41,19 @@ pub enum PoreFluidTop {
     },
 }
 
+/// The bottom boundary of the saturated specimen's pore fluid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PoreFluidBase {
+    /// The impervious no-slip base at z = 0 (a laboratory cell's closed bottom).
+    Impervious,
+    /// A pressure face at z = 0 at `excess_pressure_pa` above the (drained) top, for a
+    /// permeameter: the fluid starts from the linear pressure profile between the two faces.
+    Inflow {
+        /// Excess pressure of the base face over the top face (Pa).
+        excess_pressure_pa: f64,
+    },
+}
+
 /// The pore fluid and its lattice.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoreFluidSpec {
@@ -133,7 +146,27 @@ impl SaturatedSpecimen {
         top: PoreFluidTop,
         local_damping: f64,
     ) -> Result<Self, SoilError> {
+        Self::with_base(cell, fluid, top, PoreFluidBase::Impervious, local_damping)
+    }
+
+    /// [`SaturatedSpecimen::new`] with the base boundary `base` (an inflow base needs a
+    /// drained top).
+    pub fn with_base(
+        cell: Consolidated,
+        fluid: &PoreFluidSpec,
+        top: PoreFluidTop,
+        base: PoreFluidBase,
+        local_damping: f64,
+    ) -> Result<Self, SoilError> {
         fluid.validate()?;
+        if let PoreFluidBase::Inflow { excess_pressure_pa } = base {
+            if !excess_pressure_pa.is_finite() || matches!(top, PoreFluidTop::Closed) {
+                return Err(SoilError::InvalidRequest(format!(
+                    "an inflow base (excess pressure {excess_pressure_pa} Pa) needs a finite \
+                     pressure and a drained top"
+                )));
+            }
+        }
         let Consolidated {
             mut sys,
             wall,
@@ -177,7 +210,12 @@ impl SaturatedSpecimen {
         };
         let tau = 0.5 + 3.0 * fluid.kinematic_viscosity_m2_s * units.dt_s / (dx * dx);
         let mut faces = [FaceBoundary::Periodic; 6];
-        faces[4] = FaceBoundary::NoSlip;
+        faces[4] = match base {
+            PoreFluidBase::Impervious => FaceBoundary::NoSlip,
+            PoreFluidBase::Inflow { excess_pressure_pa } => FaceBoundary::Pressure {
+                density_lu: units.density_lu_for_pressure(excess_pressure_pa),
+            },
+        };
         faces[TOP_FACE] = match top {
             PoreFluidTop::Closed => FaceBoundary::MovingWall {
                 velocity_lu: [0.0; 3],
@@ -185,13 +223,21 @@ impl SaturatedSpecimen {
             PoreFluidTop::Drained { .. } => FaceBoundary::Pressure { density_lu: 1.0 },
         };
         let model_err = |source: CoupledError| SoilError::Model { step: 0, source };
-        let lattice = LatticeD3Q15::new(&LatticeConfig {
-            dims: Dims { nx, ny, nz },
+        let dims = Dims { nx, ny, nz };
+        let mut lattice = LatticeD3Q15::new(&LatticeConfig {
+            dims,
             faces,
             collision: fluid.collision,
             tau,
         })
         .map_err(|e| model_err(CoupledError::Fluid(SimError::Fluid(e))))?;
+        if let PoreFluidBase::Inflow { excess_pressure_pa } = base {
+            let rho = |z: f64| units.density_lu_for_pressure(excess_pressure_pa * (1.0 - z));
+            lattice.fill_equilibrium(|c| {
+                let (_, _, k) = dims.coords(c);
+                (rho((k as f64 + 0.5) / nz as f64), [0.0; 3])
+            });
+        }
         let settings = CoupledSettings {
             buoyancy: false,
             ..CoupledSettings::default()
