@@ -115,13 +115,6 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
     )?;
     for run in &r.runs {
         let Some(c) = &run.report.cost else {
-            if run.report.element_test.is_some() {
-                writeln!(
-                    out,
-                    "  {:<width$} {:>12} {:>12} {:>15} {:>12}",
-                    run.combination.folder, "-", "-", "-", "no estimate"
-                )?;
-            }
             continue;
         };
         writeln!(
@@ -146,8 +139,8 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
     if r.element_test_runs > 0 {
         writeln!(
             out,
-            "  note: {} of the runs {} element test{} (DEM only), for which `quicksand check` \
-             has no cost estimate yet: the totals leave {} out and the wall time is unknown",
+            "  note: {} of the runs {} element test{} (DEM only): {} wall time{} {} upper \
+             bound{}, at max_cycles; a test stops at liquefaction, often well before",
             r.element_test_runs,
             if r.element_test_runs == 1 {
                 "is an"
@@ -156,12 +149,20 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
             },
             if r.element_test_runs == 1 { "" } else { "s" },
             if r.element_test_runs == 1 {
-                "it"
+                "its"
             } else {
-                "them"
+                "their"
             },
+            if r.element_test_runs == 1 { "" } else { "s" },
+            if r.element_test_runs == 1 {
+                "is an"
+            } else {
+                "are"
+            },
+            if r.element_test_runs == 1 { "" } else { "s" },
         )?;
-    } else if r.total_wall_s.is_none() {
+    }
+    if r.total_wall_s.is_none() {
         writeln!(
             out,
             "  note: no wall-time estimate without a lattice throughput (run `quicksand bench \
@@ -265,15 +266,31 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
     }
     if let Some(c) = &r.cost {
         writeln!(out, "cost")?;
-        writeln!(out, "  {:<38} {}", "fluid steps", c.steps)?;
-        writeln!(out, "  {:<38} {:.3e}", "cell updates", c.cell_updates)?;
+        if let Some(e) = &c.element_test {
+            print_element_test_cost(out, e)?;
+        } else {
+            writeln!(out, "  {:<38} {}", "fluid steps", c.steps)?;
+            writeln!(out, "  {:<38} {:.3e}", "cell updates", c.cell_updates)?;
+        }
         if c.grain_steps > 0.0 {
-            writeln!(out, "  {:<38} {:.3e}", "DEM grain-steps", c.grain_steps)?;
+            let label = if c.element_test.is_some() {
+                "DEM grain-steps, at most"
+            } else {
+                "DEM grain-steps"
+            };
+            writeln!(out, "  {:<38} {:.3e}", label, c.grain_steps)?;
         }
         if let Some(m) = c.memory_bytes {
             writeln!(out, "  {:<38} {}", "peak memory (estimate)", bytes_text(m))?;
         }
-        if let Some(b) = c.output_bytes {
+        if let (Some(b), Some(_)) = (c.output_bytes, &c.element_test) {
+            writeln!(
+                out,
+                "  {:<38} {}",
+                "output on disk (estimate)",
+                bytes_text(b)
+            )?;
+        } else if let Some(b) = c.output_bytes {
             writeln!(
                 out,
                 "  {:<38} {} ({} VTK file{})",
@@ -294,8 +311,16 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
                     if t.threads == 1 { "" } else { "s" },
                     t.source
                 )?;
-                writeln!(out, "  {:<38} {}", "expected wall time", duration_text(w))?;
-                if let Some(p) = c.wall_parts.filter(|p| p.fluid_s < w) {
+                let label = if c.element_test.is_some() {
+                    "expected wall time, at most"
+                } else {
+                    "expected wall time"
+                };
+                writeln!(out, "  {:<38} {}", label, duration_text(w))?;
+                if let Some(p) = c
+                    .wall_parts
+                    .filter(|p| p.fluid_s < w && c.element_test.is_none())
+                {
                     let parts = [
                         ("fluid", p.fluid_s),
                         ("grain surfaces", p.grain_surfaces_s),
@@ -321,4 +346,36 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The element test's parts of the cost: the grains, the DEM step, and the grain-steps and
+/// wall time of the preparation, the consolidation with the probe, and a cycle.
+fn print_element_test_cost(
+    out: &mut dyn Write,
+    e: &quicksand_scenario::cost::ElementTestCost,
+) -> std::io::Result<()> {
+    let wall = |w: Option<f64>| w.map_or_else(String::new, |w| format!(", {}", duration_text(w)));
+    writeln!(
+        out,
+        "  {:<38} {:.3e} ({:.0} grains){}",
+        "DEM grain-steps, preparation",
+        e.preparation_grain_steps,
+        e.grains,
+        wall(e.preparation_s)
+    )?;
+    writeln!(
+        out,
+        "  {:<38} {:.3e}{}",
+        "  consolidation and probe",
+        e.consolidation_grain_steps,
+        wall(e.consolidation_s)
+    )?;
+    writeln!(
+        out,
+        "  {:<38} {:.3e}{}, at most {} cycles",
+        "  each loading cycle",
+        e.grain_steps_per_cycle,
+        wall(e.per_cycle_s),
+        e.max_cycles
+    )
 }

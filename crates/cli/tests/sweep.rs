@@ -200,7 +200,7 @@ fn an_invalid_sweep_is_refused_before_anything_is_written() {
 }
 
 #[test]
-fn check_of_an_element_test_sweep_checks_each_run_as_one_and_says_it_has_no_estimate() {
+fn check_of_an_element_test_sweep_checks_each_run_as_one_and_bounds_its_cost() {
     let example = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples/sweep_cyclic_simple_shear.toml")
         .display()
@@ -214,9 +214,25 @@ fn check_of_an_element_test_sweep_checks_each_run_as_one_and_says_it_has_no_esti
     );
     assert!(out.contains("run_005_csr=0.15_seed=2"), "{out}");
     assert!(
-        out.contains("6 of the runs are element tests") && out.contains("no cost estimate"),
+        out.contains("6 of the runs are element tests") && out.contains("upper bounds"),
         "{out}"
     );
+    // Every run's DEM grain-steps (the column before the wall time) are in the total.
+    let grain_steps = |l: &str| -> f64 {
+        let t: Vec<&str> = l.split_whitespace().collect();
+        t[t.len() - 2].parse().unwrap()
+    };
+    let runs: f64 = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with("run_"))
+        .map(grain_steps)
+        .sum();
+    let total = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("total"))
+        .map(grain_steps)
+        .expect("a total row");
+    assert!(runs > 0.0 && (total / runs - 1.0).abs() < 1e-3, "{out}");
     // A key of an ordinary scenario is not a key of an element test: one located line.
     let dir = tempfile::tempdir().unwrap();
     let text_in = std::fs::read_to_string(&example).unwrap().replace(

@@ -32,8 +32,7 @@ use quicksand_soil::element_test::{
 
 use crate::{Progress, RunControl, RunError};
 
-/// DEM time step of the test over the critical step (-): the deposition's default.
-pub const TIME_STEP_FRACTION: f64 = 0.15;
+pub use quicksand_scenario::assemble::element_test::TIME_STEP_FRACTION;
 
 /// What an element-test run did.
 #[derive(Debug, Clone)]

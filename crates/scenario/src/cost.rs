@@ -417,6 +417,228 @@ pub const DEPOSITION_GRAIN_STEP_COST: f64 = 21.0;
 /// end the settling, capped at `max_time_s`.
 pub const SETTLING_OVER_FREE_FALL: f64 = 10.0;
 
+/// Work of one grain over one DEM step of the cyclic simple shear element test (a
+/// consolidated Hertz-Mindlin packing, no fluid), in bulk cell updates: 52, that is 2.5
+/// times [`DEPOSITION_GRAIN_STEP_COST`]. Measured on `examples/cyclic_simple_shear.toml`
+/// (1,043 grains) against its own preparation in the same process: a grain-step of the
+/// shearing took 2.0 times (two threads) and 3.0 times (one thread) a grain-step of the
+/// deposition as [`DepositionPlan`] counts them (docs/soil.md, "Cost of an element test").
+/// The other sessions' load on the shared machine distorted the lattice benchmark more than
+/// the DEM (a factor of 10 below its quiet rate against about 3.5 for `bench dem`), so the
+/// DEM is scaled by the deposition's quiet-machine cost rather than by a lattice rate
+/// measured under that load. The default main job's 1,043-grain DEM sub-steps cost 65 (4.6 M
+/// grain-steps/s against 299 MLUPS, docs/performance.md).
+pub const ELEMENT_TEST_GRAIN_STEP_COST: f64 = 2.5 * DEPOSITION_GRAIN_STEP_COST;
+/// Simulated time of the consolidation and the stiffness probe over the loading period (-):
+/// 0.7. It holds the probe's two displacements of T/8 each, the settling after each and the
+/// servo's consolidation (checked every 0.02 T); measured on
+/// `examples/cyclic_simple_shear.toml` as the wall time from the start of the consolidation
+/// to the start of the shearing over that of one cycle, 0.71 (two threads) and 0.66 (one
+/// thread).
+pub const ELEMENT_TEST_PRE_SHEAR_PERIODS: f64 = 0.7;
+
+/// The grains of a deposit still to be prepared and the simulated time of its settling, for
+/// the wall-time estimates of a coupled run with `[deposit]` and of an element test.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct DepositionPlan {
+    /// Diameters of the free grains the deposit will draw (same seed) (m).
+    pub diameters_m: Vec<f64>,
+    /// Grains of the rough base, about 0.7 L_x L_y / d^2 (0 on a smooth wall).
+    pub base_grains: f64,
+    /// Diameter of the rough base's grains (m; 0 on a smooth wall).
+    pub base_diameter_m: f64,
+    /// Settling time: [`SETTLING_OVER_FREE_FALL`] free-fall times of the generation cloud,
+    /// at most the criteria's `max_time_s` (s).
+    pub settle_s: f64,
+    /// DEM step of the deposition over the critical step (-).
+    pub time_step_fraction: f64,
+}
+
+impl DepositionPlan {
+    /// The plan of preparing `spec`; `None` for a gradation that cannot be sampled.
+    pub(crate) fn of(spec: &quicksand_soil::deposit::DepositSpec) -> Option<Self> {
+        let sampler = spec.gradation.sampler().ok()?;
+        let mut rng = quicksand_dem::rng::SplitMix64::new(spec.seed);
+        let diameters_m = sampler.sample_diameters_m(spec.grain_count, &mut rng);
+        let area = spec.length_x_m * spec.length_y_m;
+        let (base_grains, base_diameter_m) = match spec.base {
+            quicksand_soil::deposit::Base::Rough { diameter_m, .. } => {
+                ((0.7 * area / (diameter_m * diameter_m)).floor(), diameter_m)
+            }
+            quicksand_soil::deposit::Base::Wall => (0.0, 0.0),
+        };
+        let v_solid: f64 = diameters_m
+            .iter()
+            .map(|dm| std::f64::consts::PI / 6.0 * dm.powi(3))
+            .sum();
+        let height = v_solid / (area * spec.generation_solid_fraction);
+        let g = spec.settling_gravity_m_s2();
+        let settle_s =
+            (SETTLING_OVER_FREE_FALL * (2.0 * height / g).sqrt()).min(spec.criteria.max_time_s);
+        Some(Self {
+            diameters_m,
+            base_grains,
+            base_diameter_m,
+            settle_s,
+            time_step_fraction: spec.time_step_fraction,
+        })
+    }
+
+    /// Grains of the deposit, the base's included.
+    pub(crate) fn grains(&self) -> f64 {
+        self.diameters_m.len() as f64 + self.base_grains
+    }
+
+    /// DEM grain-steps of the settling at the critical step `critical_step_s` (s).
+    pub(crate) fn grain_steps(&self, critical_step_s: f64) -> f64 {
+        self.grains() * self.settle_s / (self.time_step_fraction * critical_step_s)
+    }
+}
+
+/// What the wall-time estimate of a cyclic simple shear element test needs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ElementTestLoad {
+    /// Grains of the system: the deposit's, its rough base included.
+    pub grains: f64,
+    /// DEM grain-steps of the deposit's preparation.
+    pub deposition_grain_steps: f64,
+    /// DEM step of the test (s).
+    pub time_step_s: f64,
+    /// Loading period T (s).
+    pub period_s: f64,
+    /// Most cycles sheared: the test stops at liquefaction, at the latest here.
+    pub max_cycles: f64,
+    /// Records per cycle.
+    pub samples_per_cycle: usize,
+}
+
+/// The parts of an element test's cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ElementTestCost {
+    /// Grains of the system.
+    pub grains: f64,
+    /// DEM step of the test (s).
+    pub time_step_s: f64,
+    /// DEM grain-steps of the preparation.
+    pub preparation_grain_steps: f64,
+    /// DEM grain-steps of the consolidation and the stiffness probe.
+    pub consolidation_grain_steps: f64,
+    /// DEM grain-steps of one loading cycle.
+    pub grain_steps_per_cycle: f64,
+    /// Most cycles sheared.
+    pub max_cycles: f64,
+    /// Expected wall time of the preparation (s), with a throughput.
+    pub preparation_s: Option<f64>,
+    /// Expected wall time of the consolidation and the probe (s), with a throughput.
+    pub consolidation_s: Option<f64>,
+    /// Expected wall time of one loading cycle (s), with a throughput.
+    pub per_cycle_s: Option<f64>,
+}
+
+/// Estimates the cost of a cyclic simple shear element test (DEM only, no lattice): the
+/// deposit's preparation, the consolidation and the stiffness probe
+/// ([`ELEMENT_TEST_PRE_SHEAR_PERIODS`] loading periods), and `max_cycles` cycles of shearing,
+/// each grain-step costing [`DEPOSITION_GRAIN_STEP_COST`] bulk cell updates in the preparation
+/// and [`ELEMENT_TEST_GRAIN_STEP_COST`] in the test, at the bulk rate of the lattice throughput
+/// (cached, or calibrated here). The wall time is an upper bound: the test stops at
+/// liquefaction, often well before `max_cycles`.
+pub fn estimate_element_test_cost(
+    load: &ElementTestLoad,
+    collision: quicksand_lbm::Collision,
+    choice: ThroughputChoice,
+) -> Cost {
+    let mut notes = Vec::new();
+    let throughput = match choice {
+        ThroughputChoice::Skip => None,
+        ThroughputChoice::CachedOnly => cached_throughput(&mut notes),
+        ThroughputChoice::CachedOrCalibrate => {
+            cached_throughput(&mut notes).or_else(|| calibrate(collision, &mut notes))
+        }
+    };
+    element_test_cost(load, throughput, notes)
+}
+
+/// [`estimate_element_test_cost`] with a given throughput.
+pub fn element_test_cost(
+    load: &ElementTestLoad,
+    throughput: Option<Throughput>,
+    mut notes: Vec<String>,
+) -> Cost {
+    let steps_per_cycle = load.period_s / load.time_step_s;
+    let per_cycle = load.grains * steps_per_cycle;
+    let consolidation = ELEMENT_TEST_PRE_SHEAR_PERIODS * per_cycle;
+    let bulk_cell_s = throughput.as_ref().map(|t| 1.0 / (t.mlups * 1e6));
+    let element = ElementTestCost {
+        grains: load.grains,
+        time_step_s: load.time_step_s,
+        preparation_grain_steps: load.deposition_grain_steps,
+        consolidation_grain_steps: consolidation,
+        grain_steps_per_cycle: per_cycle,
+        max_cycles: load.max_cycles,
+        preparation_s: bulk_cell_s
+            .map(|c| load.deposition_grain_steps * DEPOSITION_GRAIN_STEP_COST * c),
+        consolidation_s: bulk_cell_s.map(|c| consolidation * ELEMENT_TEST_GRAIN_STEP_COST * c),
+        per_cycle_s: bulk_cell_s.map(|c| per_cycle * ELEMENT_TEST_GRAIN_STEP_COST * c),
+    };
+    let wall_parts = match (
+        element.preparation_s,
+        element.consolidation_s,
+        element.per_cycle_s,
+    ) {
+        (Some(p), Some(c), Some(k)) => Some(WallParts {
+            fluid_s: 0.0,
+            grain_surfaces_s: 0.0,
+            dem_s: c + k * load.max_cycles,
+            deposition_s: p,
+        }),
+        _ => None,
+    };
+    if let Some(t) = &throughput {
+        let now = rayon::current_num_threads();
+        if t.threads != now {
+            notes.push(format!(
+                "throughput measured with {} threads, this run would use {now}",
+                t.threads
+            ));
+        }
+        notes.push(format!(
+            "an upper bound: {} cycles at most; the test stops at liquefaction, often well \
+             before (DEM costs per grain-step in bulk lattice-cell updates, measured on \
+             examples/cyclic_simple_shear.toml: docs/soil.md, \"Cost of an element test\")",
+            load.max_cycles
+        ));
+    }
+    let records = (load.max_cycles * load.samples_per_cycle as f64).ceil() + 1.0;
+    Cost {
+        steps: 0,
+        grain_steps: load.deposition_grain_steps + consolidation + per_cycle * load.max_cycles,
+        wall_s: wall_parts.map(|w| w.dem_s + w.deposition_s),
+        wall_parts,
+        cell_updates: 0.0,
+        boundary_cells: 0,
+        memory_bytes: None,
+        vtk_files: 0,
+        output_bytes: Some(
+            (records * ELEMENT_TEST_CSV_BYTES_PER_RECORD
+                + load.grains * DEPOSIT_CSV_BYTES_PER_GRAIN
+                + ELEMENT_TEST_PLOT_BYTES) as u64,
+        ),
+        throughput,
+        notes,
+        element_test: Some(element),
+    }
+}
+
+/// Bytes of one row of `element_test.csv` (ten numbers in `{:e}`): 210, measured on the
+/// example (67,683 bytes for 322 records and the header).
+const ELEMENT_TEST_CSV_BYTES_PER_RECORD: f64 = 210.0;
+/// Bytes of `deposit.csv` per grain: 220, measured on the example (229,490 bytes, 1,043
+/// grains).
+const DEPOSIT_CSV_BYTES_PER_GRAIN: f64 = 220.0;
+/// Bytes of the three PNG plots of an element test: 2.1 MB on the example (the stress path
+/// 1.05 MB, the loops 0.57 MB, r_u 0.45 MB); they grow with the records plotted.
+const ELEMENT_TEST_PLOT_BYTES: f64 = 2.1e6;
+
 /// The grains of a run, for its wall-time estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GrainLoad {
@@ -468,6 +690,8 @@ pub struct Cost {
     pub wall_s: Option<f64>,
     /// Caveats of the estimate.
     pub notes: Vec<String>,
+    /// The parts of an element test's cost (absent for other scenarios).
+    pub element_test: Option<ElementTestCost>,
 }
 
 /// Cells in the first layer of a non-periodic face.
@@ -517,7 +741,7 @@ pub fn estimate_cost(
         ThroughputChoice::Skip => None,
         ThroughputChoice::CachedOnly => cached_throughput(&mut notes),
         ThroughputChoice::CachedOrCalibrate => {
-            cached_throughput(&mut notes).or_else(|| calibrate(s, &mut notes))
+            cached_throughput(&mut notes).or_else(|| calibrate(s.fluid.collision, &mut notes))
         }
     };
     let cell_updates = cells as f64 * steps as f64;
@@ -601,6 +825,7 @@ pub fn estimate_cost(
         throughput,
         wall_s,
         notes,
+        element_test: None,
     }
 }
 
@@ -651,22 +876,25 @@ fn seconds_per_step(lat: &mut quicksand_lbm::LatticeD3Q15, steps: usize) -> f64 
 ///
 /// The result is kept for the process, per collision operator: a sweep checks many scenarios
 /// and calibrates once.
-fn calibrate(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
+fn calibrate(collision: quicksand_lbm::Collision, notes: &mut Vec<String>) -> Option<Throughput> {
     static DONE: std::sync::Mutex<Vec<(String, Throughput)>> = std::sync::Mutex::new(Vec::new());
-    let key = format!("{:?}", s.fluid.collision);
+    let key = format!("{collision:?}");
     let done =
         |d: &Vec<(String, Throughput)>| d.iter().find(|(k, _)| *k == key).map(|(_, t)| t.clone());
     if let Some(t) = DONE.lock().ok().and_then(|d| done(&d)) {
         return Some(t);
     }
-    let t = calibrate_now(s, notes)?;
+    let t = calibrate_now(collision, notes)?;
     if let Ok(mut d) = DONE.lock() {
         d.push((key, t.clone()));
     }
     Some(t)
 }
 
-fn calibrate_now(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
+fn calibrate_now(
+    collision: quicksand_lbm::Collision,
+    notes: &mut Vec<String>,
+) -> Option<Throughput> {
     use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15};
     let start = Instant::now();
     let build = |n: usize, face: FaceBoundary| {
@@ -677,7 +905,7 @@ fn calibrate_now(s: &Scenario, notes: &mut Vec<String>) -> Option<Throughput> {
                 nz: n,
             },
             faces: [face; 6],
-            collision: s.fluid.collision,
+            collision,
             tau: 0.8,
         })
     };
@@ -757,5 +985,59 @@ pub fn duration_text(s: f64) -> String {
         format!("{:.1} h", s / 3600.0)
     } else {
         format!("{:.1} d", s / 86_400.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(max_cycles: f64) -> ElementTestLoad {
+        ElementTestLoad {
+            grains: 1000.0,
+            deposition_grain_steps: 6e7,
+            time_step_s: 2.5e-6,
+            period_s: 0.15,
+            max_cycles,
+            samples_per_cycle: 100,
+        }
+    }
+
+    fn throughput() -> Throughput {
+        Throughput {
+            mlups: 100.0,
+            boundary_mlups: 4.0,
+            step_overhead_s: 6e-6,
+            threads: rayon::current_num_threads(),
+            source: "test".into(),
+        }
+    }
+
+    /// The element test's cost is the preparation, the consolidation (a fixed number of
+    /// periods) and `max_cycles` cycles, each part grains x steps x its cost per grain-step at
+    /// the bulk rate; no lattice.
+    #[test]
+    fn an_element_test_costs_preparation_consolidation_and_its_cycles() {
+        let c = element_test_cost(&load(30.0), Some(throughput()), Vec::new());
+        let e = c.element_test.expect("the element test's parts");
+        let per_cycle = 1000.0 * 0.15 / 2.5e-6;
+        assert!((e.grain_steps_per_cycle / per_cycle - 1.0).abs() < 1e-12);
+        let consolidation = ELEMENT_TEST_PRE_SHEAR_PERIODS * per_cycle;
+        assert!((e.consolidation_grain_steps / consolidation - 1.0).abs() < 1e-12);
+        let total = 6e7 + consolidation + 30.0 * per_cycle;
+        assert!((c.grain_steps / total - 1.0).abs() < 1e-12);
+        let bulk = 1.0 / 100e6;
+        let wall = 6e7 * DEPOSITION_GRAIN_STEP_COST * bulk
+            + (consolidation + 30.0 * per_cycle) * ELEMENT_TEST_GRAIN_STEP_COST * bulk;
+        assert!((c.wall_s.unwrap() / wall - 1.0).abs() < 1e-12);
+        assert_eq!((c.steps, c.cell_updates, c.vtk_files), (0, 0.0, 0));
+        // Ten more cycles cost ten cycles more, and nothing else changes.
+        let d = element_test_cost(&load(40.0), Some(throughput()), Vec::new());
+        let extra = d.wall_s.unwrap() - c.wall_s.unwrap();
+        assert!((extra / (10.0 * e.per_cycle_s.unwrap()) - 1.0).abs() < 1e-9);
+        // Without a throughput: the grain-steps, no wall time.
+        let n = element_test_cost(&load(30.0), None, Vec::new());
+        assert_eq!(n.grain_steps, c.grain_steps);
+        assert!(n.wall_s.is_none() && n.element_test.unwrap().per_cycle_s.is_none());
     }
 }

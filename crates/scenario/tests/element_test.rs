@@ -31,6 +31,35 @@ fn the_example_assembles_into_the_test_spec() {
     assert!(r.scenario.is_none());
 }
 
+/// The example's cost: no lattice, the grains with their rough base, and the shearing of
+/// `max_cycles` cycles on top of the preparation and the consolidation, so that twenty cycles
+/// more cost twenty cycles' grain-steps more.
+#[test]
+fn the_example_has_an_element_test_cost_bounded_by_its_cycles() {
+    let r = check_text(EXAMPLE, "t.toml", ThroughputChoice::Skip);
+    let c = r.cost.expect("a cost estimate");
+    let e = c.element_test.expect("the element test's parts");
+    assert_eq!((c.steps, c.cell_updates), (0, 0.0));
+    assert!(c.wall_s.is_none(), "no throughput asked for");
+    // 1,000 grains and a rough base of about 0.7 L^2 / d^2 = 44 grains.
+    assert_eq!(e.grains, 1044.0);
+    assert_eq!(e.max_cycles, 30.0);
+    let steps_per_cycle = e.grain_steps_per_cycle / e.grains;
+    assert!(
+        (steps_per_cycle * e.time_step_s / 0.15 - 1.0).abs() < 1e-12,
+        "{e:?}"
+    );
+    let longer = EXAMPLE.replace("max_cycles = 30.0", "max_cycles = 50.0");
+    let d = check_text(&longer, "t.toml", ThroughputChoice::Skip)
+        .cost
+        .expect("a cost estimate");
+    let extra = d.grain_steps - c.grain_steps;
+    assert!(
+        (extra / (20.0 * e.grain_steps_per_cycle) - 1.0).abs() < 1e-9,
+        "{extra}"
+    );
+}
+
 #[test]
 fn the_undrained_mode_is_refused_as_not_built() {
     let text = EXAMPLE.replace(

@@ -169,9 +169,15 @@ fn an_element_test_sweep_checks_every_run_as_an_element_test() {
     assert_eq!(r.keys, ["element_test.csr", "deposit.seed"]);
     assert_eq!(r.runs.len(), 4);
     assert_eq!(r.element_test_runs, 4);
-    // No cost estimate exists for element tests: none is invented.
+    // Each run has its element-test cost, and the total is their sum (no wall time without a
+    // throughput).
     assert!(r.total_wall_s.is_none());
-    assert_eq!(r.total_grain_steps, 0.0);
+    let sum: f64 = r
+        .runs
+        .iter()
+        .map(|x| x.report.cost.as_ref().expect("a cost").grain_steps)
+        .sum();
+    assert!(sum > 0.0 && r.total_grain_steps == sum, "{sum}");
     let runs = r.into_runnable().unwrap();
     let last = runs[3].1.element_test().expect("an element test");
     let quicksand_scenario::sections::element_test::ElementTestSection::CyclicSimpleShear(t) =

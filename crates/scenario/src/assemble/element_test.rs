@@ -13,6 +13,9 @@ use crate::ScenarioError;
 /// Density of the pore fluid of a submerged deposition in an element test (kg/m^3): water.
 pub const ELEMENT_TEST_FLUID_DENSITY_KG_M3: f64 = 1000.0;
 
+/// DEM time step of the test over the critical step (-): the deposition's default.
+pub const TIME_STEP_FRACTION: f64 = 0.15;
+
 /// Check interval of the consolidation and of the settled states (s), over the loading
 /// period: fine enough to stop the servo close to its target.
 const CHECK_INTERVAL_PERIODS: f64 = 0.02;

@@ -1,12 +1,15 @@
 //! `quicksand check` of an element-test scenario (a document with `[element_test]`): the walk
 //! against [`element_test_schema`], then the rules that span keys: the drainage mode, the
-//! ranges of the test's spec, the cell against the grain sizes, and the deposition.
+//! ranges of the test's spec, the cell against the grain sizes, and the deposition; and the
+//! cost estimate (`crate::cost::estimate_element_test_cost`).
 
 use toml_edit::ImDocument;
 
 use super::keys::Walker;
 use super::locate::locate;
 use super::{CheckReport, Finding, Quantity};
+use crate::assemble::element_test::TIME_STEP_FRACTION;
+use crate::cost::{estimate_element_test_cost, DepositionPlan, ElementTestLoad, ThroughputChoice};
 use crate::schema::element_test_schema;
 use crate::sections::element_test::{ElementTestScenario, ElementTestSection};
 
@@ -21,6 +24,7 @@ pub(super) fn check_element_test(
     text: &str,
     origin: &str,
     report: &mut CheckReport,
+    throughput: ThroughputChoice,
 ) {
     let mut w = Walker {
         text,
@@ -119,14 +123,17 @@ pub(super) fn check_element_test(
             .problems
             .push(problem("deposit.gradation", None, format!("{e}"))),
     }
+    let mut plan = None;
     if report.problems.is_empty() {
-        if let Err(e) = scenario.deposit_spec(origin) {
-            report
+        match scenario.deposit_spec(origin) {
+            Ok(spec) => plan = DepositionPlan::of(&spec),
+            Err(e) => report
                 .problems
-                .push(problem("deposit", None, e.to_string()));
+                .push(problem("deposit", None, e.to_string())),
         }
     }
-    if report.problems.is_empty() {
+    if let (true, Some(plan)) = (report.problems.is_empty(), plan) {
+        let load = element_test_load(&scenario, &plan);
         report.quantities = vec![
             Quantity {
                 name: "cyclic shear stress amplitude tau_cyc".into(),
@@ -142,7 +149,55 @@ pub(super) fn check_element_test(
                 lattice: None,
                 lattice_unit: "",
             },
+            Quantity {
+                name: "grains (the rough base's included)".into(),
+                si: Some(load.grains),
+                si_unit: "-",
+                lattice: None,
+                lattice_unit: "",
+            },
+            Quantity {
+                name: "DEM time step of the test".into(),
+                si: Some(load.time_step_s),
+                si_unit: "s",
+                lattice: None,
+                lattice_unit: "",
+            },
+            Quantity {
+                name: "DEM steps per loading cycle".into(),
+                si: Some((t.period_s / load.time_step_s).round()),
+                si_unit: "-",
+                lattice: None,
+                lattice_unit: "",
+            },
         ];
+        report.cost = Some(estimate_element_test_cost(
+            &load,
+            quicksand_lbm::Collision::default(),
+            throughput,
+        ));
         report.element_test = Some(scenario);
+    }
+}
+
+/// The grains and steps of the element test `scenario` whose deposit is `plan`: the DEM
+/// steps of the deposition and of the test are fractions of the Rayleigh time of the
+/// smallest grain drawn (the grain system's critical step, `quicksand_dem`).
+fn element_test_load(scenario: &ElementTestScenario, plan: &DepositionPlan) -> ElementTestLoad {
+    let ElementTestSection::CyclicSimpleShear(t) = &scenario.element_test;
+    let (material, _) = scenario.material_and_law();
+    let d_min = plan
+        .diameters_m
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let critical = material.rayleigh_time_s(0.5 * d_min);
+    ElementTestLoad {
+        grains: plan.grains(),
+        deposition_grain_steps: plan.grain_steps(critical),
+        time_step_s: TIME_STEP_FRACTION * critical,
+        period_s: t.period_s,
+        max_cycles: t.max_cycles,
+        samples_per_cycle: t.samples_per_cycle,
     }
 }

@@ -179,7 +179,7 @@ pub fn check_text(text: &str, origin: &str, throughput: ThroughputChoice) -> Che
         return report;
     }
     if doc.as_table().contains_key("element_test") {
-        element_test::check_element_test(&doc, text, origin, &mut report);
+        element_test::check_element_test(&doc, text, origin, &mut report, throughput);
         return report;
     }
     let mut w = Walker {

@@ -3,9 +3,9 @@
 //! scenario, or an element test when the file has `[element_test]`), its findings located in
 //! the sweep file (a swept key's at its line in `[sweep.values]`, the others at their own line)
 //! and merged across runs, so that a problem of every run is reported once and one of some runs
-//! names them; and the cost of each run and of the whole sweep. Element tests have no cost
-//! estimate yet: their runs are counted in [`SweepReport::element_test_runs`] and leave the
-//! total wall time unknown.
+//! names them; and the cost of each run and of the whole sweep. An element test's cost is an
+//! upper bound (its `max_cycles` sheared; `crate::cost::estimate_element_test_cost`): their
+//! runs are counted in [`SweepReport::element_test_runs`] so that the total can say so.
 
 use std::path::Path;
 
@@ -81,8 +81,8 @@ pub struct SweepReport {
     pub total_cell_updates: f64,
     /// DEM grain-steps of all runs together.
     pub total_grain_steps: f64,
-    /// Runs that are element tests: `check` has no cost estimate for them (they are in none of
-    /// the totals, and make `total_wall_s` unknown).
+    /// Runs that are element tests, whose costs in the totals are upper bounds (each at its
+    /// `max_cycles`).
     pub element_test_runs: usize,
 }
 

@@ -320,7 +320,7 @@ impl Rules<'_> {
 /// The grains of a run with `[deposit]`, for the wall-time estimate: the diameters it will
 /// draw (same seed), a rough base of about 0.7 L_x L_y / d^2 grains, and a deposition of
 /// [`crate::cost::SETTLING_OVER_FREE_FALL`] free-fall times of the generation cloud at the
-/// deposition's DEM step.
+/// deposition's DEM step ([`crate::cost::DepositionPlan`]).
 pub(super) fn deposit_load(
     s: &Scenario,
     origin: &str,
@@ -329,33 +329,15 @@ pub(super) fn deposit_load(
     r_min: f64,
 ) -> Option<GrainLoad> {
     let spec = s.deposit_spec(origin).ok()?;
-    let sampler = spec.gradation.sampler().ok()?;
-    let mut rng = quicksand_dem::rng::SplitMix64::new(spec.seed);
-    let diameters = sampler.sample_diameters_m(spec.grain_count, &mut rng);
+    let plan = crate::cost::DepositionPlan::of(&spec)?;
     let dx = d.units.dx_m;
-    let area = spec.length_x_m * spec.length_y_m;
-    let (base_n, base_d) = match spec.base {
-        quicksand_soil::deposit::Base::Rough { diameter_m, .. } => {
-            ((0.7 * area / (diameter_m * diameter_m)).floor(), diameter_m)
-        }
-        quicksand_soil::deposit::Base::Wall => (0.0, 0.0),
-    };
     let surface = |dm: f64| std::f64::consts::PI * (dm / dx).powi(2);
-    let v_solid: f64 = diameters
-        .iter()
-        .map(|dm| std::f64::consts::PI / 6.0 * dm.powi(3))
-        .sum();
-    let height = v_solid / (area * spec.generation_solid_fraction);
-    let g = spec.settling_gravity_m_s2();
-    let settle_s = (crate::cost::SETTLING_OVER_FREE_FALL * (2.0 * height / g).sqrt())
-        .min(spec.criteria.max_time_s);
     let (t_r, sub_steps) = dem_sub_steps(gs, d, r_min, gs.density_kg_m3);
-    let grains = diameters.len() as f64 + base_n;
     Some(GrainLoad {
-        grains,
-        surface_cells: diameters.iter().map(|&dm| surface(dm)).sum::<f64>()
-            + base_n * surface(base_d),
+        grains: plan.grains(),
+        surface_cells: plan.diameters_m.iter().map(|&dm| surface(dm)).sum::<f64>()
+            + plan.base_grains * surface(plan.base_diameter_m),
         sub_steps,
-        deposition_grain_steps: Some(grains * settle_s / (spec.time_step_fraction * t_r)),
+        deposition_grain_steps: Some(plan.grain_steps(t_r)),
     })
 }
