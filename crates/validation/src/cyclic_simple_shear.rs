@@ -39,6 +39,18 @@
 //!   next lower CSR, in [0, 1] (against 0.5, absolute tolerance 0.5);
 //! - the seeds' scatter is reported with the fit (means are compared, not single runs).
 //!
+//! Records of `css_density_series` (the specimen of `css_csr_curve` at CSR 0.12, deposited with
+//! friction 0.5, 0.3 and 0.1 for three porosities, seeds 1 and 2, stopped at r_u = 0.95 or
+//! after 10 cycles):
+//! - N_L at a fixed CSR rises with density (the issue's; Seed & Lee 1966 and every laboratory
+//!   series since, e.g. the relative-density dependence of Idriss & Boulanger 2008, Fig. 66):
+//!   the levels sorted by their seeds' mean porosity, the largest ratio of the mean N_L at one
+//!   porosity to that at the next lower one, in [0, 1] (against 0.5, absolute tolerance 0.5).
+//!   A test of the densest deposit that has not liquefied after 10 cycles counts as N_L = 10,
+//!   a lower bound, which can only raise that ratio; a looser one that has not is a failure;
+//! - the porosities span at least 0.01 (the loosest level's mean minus the densest's), so that
+//!   the series is one of density.
+//!
 //! Records of `css_seed_curve`:
 //! - r_u at N / N_L = 0.1, 0.2, ..., 0.9 against Seed, Martin & Lysmer (1976)'s curve
 //!   r_u = 1/2 + arcsin(2 (N / N_L)^(1/alpha) - 1) / pi with alpha = 0.7, tolerance 0.1 (the
@@ -53,7 +65,7 @@ use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
 use quicksand_soil::deposit::prepare;
 use quicksand_soil::element_test::{
     element_system, half_cycle_pore_pressure, seed_pore_pressure_ratio, CellSpec,
-    CyclicSimpleShear, CyclicSimpleShearSpec, CyclicSimpleShearTest,
+    CyclicSimpleShear, CyclicSimpleShearSpec, CyclicSimpleShearTest, StopReason,
 };
 
 use crate::report::{Case, CaseResult};
@@ -74,6 +86,14 @@ pub fn cases() -> Vec<Case> {
                 "constant-volume cyclic simple shear, 2,000 grains, CSR 0.07: r_u vs N/N_L \
                           against Seed, Martin & Lysmer (1976), alpha 0.7",
             run: css_seed_curve,
+            long: true,
+        },
+        Case {
+            name: "css_density_series",
+            description: "constant-volume cyclic simple shear, 1,000 grains, CSR 0.12, three \
+                          porosities (deposition friction 0.5, 0.3, 0.1) over two seeds: mean \
+                          N_L rising as the porosity falls",
+            run: css_density_series,
             long: true,
         },
         Case {
@@ -116,6 +136,110 @@ const LONG_MAX_CYCLES: f64 = 40.0;
 const CURVE_CSR: [f64; 3] = [0.10, 0.12, 0.15];
 /// Seeds of `css_csr_curve`.
 const CURVE_SEEDS: [u64; 2] = [1, 2];
+
+/// Deposition frictions of `css_density_series`, loosest first: the default column's loose
+/// deposit (0.5), the medium-loose one of the other long cases (0.3) and a dense one (0.1).
+const DENSITY_FRICTIONS: [f64; 3] = [0.5, 0.3, 0.1];
+/// CSR of `css_density_series`: the middle of `css_csr_curve`'s.
+const DENSITY_CSR: f64 = 0.12;
+/// Seeds of `css_density_series`.
+const DENSITY_SEEDS: [u64; 2] = [1, 2];
+/// Cycle budget of `css_density_series`: a test of the densest deposit still short of
+/// r_u = 0.95 after it counts as N_L > budget (a lower bound, which can only understate the
+/// rise), the looser ones must liquefy within it.
+const DENSITY_MAX_CYCLES: f64 = 10.0;
+
+/// The density series: N_L at one CSR against porosity.
+pub fn css_density_series() -> Vec<CaseResult> {
+    let case = "css_density_series";
+    // (mean porosity, mean N_L, N_L of each seed, any censored, friction) per level.
+    let mut levels: Vec<(f64, f64, Vec<f64>, bool, f64)> = Vec::new();
+    for &friction in &DENSITY_FRICTIONS {
+        let (mut n_ls, mut porosities, mut censored) = (Vec::new(), Vec::new(), false);
+        for &seed in &DENSITY_SEEDS {
+            let r = match shear(
+                1000,
+                Some(0.008),
+                Some(friction),
+                DENSITY_CSR,
+                0.15,
+                DENSITY_MAX_CYCLES,
+                seed,
+                false,
+            ) {
+                Ok(r) => r,
+                Err(e) => return vec![failed(case, &e.to_string())],
+            };
+            porosities.push(r.summary.porosity);
+            match (r.summary.n_cycles_liquefaction_ru, r.stop_reason) {
+                (Some(n), _) => n_ls.push(n),
+                (None, StopReason::MaxCycles) => {
+                    censored = true;
+                    n_ls.push(r.summary.cycles_run);
+                }
+                (None, reason) => {
+                    return vec![failed(
+                        case,
+                        &format!(
+                            "friction {friction}, seed {seed}: stopped ({reason:?}) before r_u \
+                             reached 0.95"
+                        ),
+                    )]
+                }
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        levels.push((mean(&porosities), mean(&n_ls), n_ls, censored, friction));
+    }
+    levels.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let text: Vec<String> = levels
+        .iter()
+        .map(|(n, m, v, c, f)| {
+            format!(
+                "friction {f}: n {n:.4}, mean N_L {}{m:.2} of {v:.2?}",
+                if *c { ">= " } else { "" }
+            )
+        })
+        .collect();
+    let text = text.join("; ");
+    // A censored mean is a lower bound: it may stand only as the denser of a pair.
+    if let Some(l) = levels[..levels.len() - 1].iter().find(|l| l.3) {
+        return vec![failed(
+            case,
+            &format!(
+                "deposit of porosity {:.4} (friction {}) did not liquefy in {DENSITY_MAX_CYCLES} \
+                 cycles while a denser one is still to compare ({text})",
+                l.0, l.4
+            ),
+        )];
+    }
+    let ratio = levels
+        .windows(2)
+        .map(|w| w[0].1 / w[1].1)
+        .fold(0.0f64, f64::max);
+    let spread = levels[0].0 - levels[levels.len() - 1].0;
+    vec![
+        CaseResult::with_error(
+            case,
+            &format!(
+                "largest ratio of mean N_L at a porosity to that at the next lower porosity, in \
+                 [0, 1] (CSR {DENSITY_CSR}; {text})"
+            ),
+            ratio,
+            0.5,
+            (ratio - 0.5).abs(),
+            0.5,
+        ),
+        CaseResult::with_error(
+            case,
+            "porosity range of the series (loosest minus densest mean), at least 0.01",
+            spread,
+            0.01,
+            (0.01 - spread).max(0.0),
+            0.0,
+        ),
+    ]
+}
 
 /// The CSR-N_L curve case.
 pub fn css_csr_curve() -> Vec<CaseResult> {

@@ -19,3 +19,9 @@ fn css_seed_curve() {
 fn css_csr_curve() {
     assert_case_passes("css_csr_curve");
 }
+
+#[test]
+#[ignore = "long: six 1,000-grain tests at three porosities and two seeds"]
+fn css_density_series() {
+    assert_case_passes("css_density_series");
+}
