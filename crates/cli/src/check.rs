@@ -162,7 +162,13 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
             if r.element_test_runs == 1 { "" } else { "s" },
         )?;
     }
-    if r.total_wall_s.is_none() {
+    if r.total_wall_s.is_none() && r.element_test_runs == r.runs.len() {
+        writeln!(
+            out,
+            "  note: no wall-time estimate without the DEM calibration (check without \
+             --no-calibrate)"
+        )?;
+    } else if r.total_wall_s.is_none() {
         writeln!(
             out,
             "  note: no wall-time estimate without a lattice throughput (run `quicksand bench \
@@ -170,6 +176,20 @@ fn print_sweep(out: &mut dyn Write, r: &SweepReport) -> std::io::Result<()> {
         )?;
     }
     if let Some(c) = r.runs.first().and_then(|x| x.report.cost.as_ref()) {
+        if let Some(t) = c
+            .element_test
+            .as_ref()
+            .and_then(|e| e.dem_throughput.as_ref())
+        {
+            writeln!(
+                out,
+                "  DEM rate {:.3e} s per grain-step on {} thread{}, {}",
+                t.seconds_per_grain_step,
+                t.threads,
+                if t.threads == 1 { "" } else { "s" },
+                t.source
+            )?;
+        }
         if let Some(t) = &c.throughput {
             writeln!(
                 out,
@@ -300,8 +320,34 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
                 if c.vtk_files == 1 { "" } else { "s" }
             )?;
         }
-        match (&c.throughput, c.wall_s) {
-            (Some(t), Some(w)) => {
+        let dem = c
+            .element_test
+            .as_ref()
+            .and_then(|e| e.dem_throughput.as_ref());
+        match (&c.throughput, c.wall_s, dem) {
+            (None, Some(w), Some(t)) => {
+                writeln!(
+                    out,
+                    "  {:<38} {:.3e} s per grain-step on {} thread{}, {}",
+                    "DEM rate",
+                    t.seconds_per_grain_step,
+                    t.threads,
+                    if t.threads == 1 { "" } else { "s" },
+                    t.source
+                )?;
+                writeln!(
+                    out,
+                    "  {:<38} {}",
+                    "expected wall time, at most",
+                    duration_text(w)
+                )?;
+            }
+            (None, None, _) if c.element_test.is_some() => writeln!(
+                out,
+                "  {:<38} unknown: the DEM is calibrated only without --no-calibrate",
+                "expected wall time"
+            )?,
+            (Some(t), Some(w), _) => {
                 writeln!(
                     out,
                     "  {:<38} {:.1} MLUPS on {} thread{}, {}",
@@ -311,12 +357,7 @@ fn print_report(out: &mut dyn Write, r: &CheckReport) -> std::io::Result<()> {
                     if t.threads == 1 { "" } else { "s" },
                     t.source
                 )?;
-                let label = if c.element_test.is_some() {
-                    "expected wall time, at most"
-                } else {
-                    "expected wall time"
-                };
-                writeln!(out, "  {:<38} {}", label, duration_text(w))?;
+                writeln!(out, "  {:<38} {}", "expected wall time", duration_text(w))?;
                 if let Some(p) = c
                     .wall_parts
                     .filter(|p| p.fluid_s < w && c.element_test.is_none())

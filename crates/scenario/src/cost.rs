@@ -417,25 +417,30 @@ pub const DEPOSITION_GRAIN_STEP_COST: f64 = 21.0;
 /// end the settling, capped at `max_time_s`.
 pub const SETTLING_OVER_FREE_FALL: f64 = 10.0;
 
-/// Work of one grain over one DEM step of the cyclic simple shear element test (a
-/// consolidated Hertz-Mindlin packing, no fluid), in bulk cell updates: 52, that is 2.5
-/// times [`DEPOSITION_GRAIN_STEP_COST`]. Measured on `examples/cyclic_simple_shear.toml`
-/// (1,043 grains) against its own preparation in the same process: a grain-step of the
-/// shearing took 2.0 times (two threads) and 3.0 times (one thread) a grain-step of the
-/// deposition as [`DepositionPlan`] counts them (docs/soil.md, "Cost of an element test").
-/// The other sessions' load on the shared machine distorted the lattice benchmark more than
-/// the DEM (a factor of 10 below its quiet rate against about 3.5 for `bench dem`), so the
-/// DEM is scaled by the deposition's quiet-machine cost rather than by a lattice rate
-/// measured under that load. The default main job's 1,043-grain DEM sub-steps cost 65 (4.6 M
-/// grain-steps/s against 299 MLUPS, docs/performance.md).
-pub const ELEMENT_TEST_GRAIN_STEP_COST: f64 = 2.5 * DEPOSITION_GRAIN_STEP_COST;
+/// Cost of one grain-step of the cyclic simple shear element test's shearing over one of the
+/// DEM calibration's cubic array ([`calibrate_dem`]) at the same thread count (-): 1.0,
+/// measured on `examples/cyclic_simple_shear.toml` (1,043 grains): 1.22 on one thread and 0.83
+/// on two (the 512-grain array gains less from a second thread than the 1,043-grain
+/// specimen), their geometric mean (docs/soil.md, "Cost of an element test").
+pub const ELEMENT_TEST_SHEAR_OVER_CALIBRATION: f64 = 1.0;
+/// The same for a grain-step of the element test's deposition as [`DepositionPlan`] counts
+/// them (its settling time estimated, not known) (-): 0.6, measured on the same example
+/// (0.47-0.84 over four runs on one and two threads).
+pub const ELEMENT_TEST_DEPOSITION_OVER_CALIBRATION: f64 = 0.6;
+/// Grains per edge of the DEM calibration's simple cubic array (-): 8^3 = 512 grains of 1 mm
+/// with six contacts each, about the coordination of a consolidated packing.
+pub const DEM_CALIBRATION_EDGE: usize = 8;
+/// Seconds the DEM calibration aims to take.
+pub const DEM_CALIBRATION_S: f64 = 0.4;
+/// Timed repetitions of the DEM calibration, odd: the median is kept, so that another
+/// process's burst on a shared machine moves it less.
+pub const DEM_CALIBRATION_REPETITIONS: usize = 5;
 /// Simulated time of the consolidation and the stiffness probe over the loading period (-):
-/// 0.7. It holds the probe's two displacements of T/8 each, the settling after each and the
+/// 0.8. It holds the probe's two displacements of T/8 each, the settling after each and the
 /// servo's consolidation (checked every 0.02 T); measured on
 /// `examples/cyclic_simple_shear.toml` as the wall time from the start of the consolidation
-/// to the start of the shearing over that of one cycle, 0.71 (two threads) and 0.66 (one
-/// thread).
-pub const ELEMENT_TEST_PRE_SHEAR_PERIODS: f64 = 0.7;
+/// to the start of the shearing over that of one cycle: 0.66-0.90 over six runs, mean 0.78.
+pub const ELEMENT_TEST_PRE_SHEAR_PERIODS: f64 = 0.8;
 
 /// The grains of a deposit still to be prepared and the simulated time of its settling, for
 /// the wall-time estimates of a coupled run with `[deposit]` and of an element test.
@@ -513,7 +518,7 @@ pub struct ElementTestLoad {
 }
 
 /// The parts of an element test's cost.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ElementTestCost {
     /// Grains of the system.
     pub grains: f64,
@@ -533,41 +538,49 @@ pub struct ElementTestCost {
     pub consolidation_s: Option<f64>,
     /// Expected wall time of one loading cycle (s), with a throughput.
     pub per_cycle_s: Option<f64>,
+    /// The DEM rate the wall times are estimated from.
+    pub dem_throughput: Option<DemThroughput>,
+}
+
+/// A measured DEM rate ([`calibrate_dem`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemThroughput {
+    /// Wall time of one grain-step of the calibration's cubic array (s).
+    pub seconds_per_grain_step: f64,
+    /// Threads it was measured with.
+    pub threads: usize,
+    /// Where it comes from.
+    pub source: String,
 }
 
 /// Estimates the cost of a cyclic simple shear element test (DEM only, no lattice): the
 /// deposit's preparation, the consolidation and the stiffness probe
 /// ([`ELEMENT_TEST_PRE_SHEAR_PERIODS`] loading periods), and `max_cycles` cycles of shearing,
-/// each grain-step costing [`DEPOSITION_GRAIN_STEP_COST`] bulk cell updates in the preparation
-/// and [`ELEMENT_TEST_GRAIN_STEP_COST`] in the test, at the bulk rate of the lattice throughput
-/// (cached, or calibrated here). The wall time is an upper bound: the test stops at
-/// liquefaction, often well before `max_cycles`.
-pub fn estimate_element_test_cost(
-    load: &ElementTestLoad,
-    collision: quicksand_lbm::Collision,
-    choice: ThroughputChoice,
-) -> Cost {
+/// each grain-step costing [`ELEMENT_TEST_DEPOSITION_OVER_CALIBRATION`] (preparation) or
+/// [`ELEMENT_TEST_SHEAR_OVER_CALIBRATION`] (the test) grain-steps of the DEM calibration run
+/// here ([`calibrate_dem`], with `ThroughputChoice::CachedOrCalibrate` only: there is no cached
+/// DEM benchmark). The wall time is an upper bound: the test stops at liquefaction, often well
+/// before `max_cycles`.
+pub fn estimate_element_test_cost(load: &ElementTestLoad, choice: ThroughputChoice) -> Cost {
     let mut notes = Vec::new();
-    let throughput = match choice {
-        ThroughputChoice::Skip => None,
-        ThroughputChoice::CachedOnly => cached_throughput(&mut notes),
-        ThroughputChoice::CachedOrCalibrate => {
-            cached_throughput(&mut notes).or_else(|| calibrate(collision, &mut notes))
-        }
+    let dem = match choice {
+        ThroughputChoice::CachedOrCalibrate => calibrate_dem(&mut notes),
+        ThroughputChoice::CachedOnly | ThroughputChoice::Skip => None,
     };
-    element_test_cost(load, throughput, notes)
+    element_test_cost(load, dem, notes)
 }
 
-/// [`estimate_element_test_cost`] with a given throughput.
+/// [`estimate_element_test_cost`] with a given DEM rate.
 pub fn element_test_cost(
     load: &ElementTestLoad,
-    throughput: Option<Throughput>,
+    dem: Option<DemThroughput>,
     mut notes: Vec<String>,
 ) -> Cost {
     let steps_per_cycle = load.period_s / load.time_step_s;
     let per_cycle = load.grains * steps_per_cycle;
     let consolidation = ELEMENT_TEST_PRE_SHEAR_PERIODS * per_cycle;
-    let bulk_cell_s = throughput.as_ref().map(|t| 1.0 / (t.mlups * 1e6));
+    let step_s = dem.as_ref().map(|t| t.seconds_per_grain_step);
+    let shear_s = step_s.map(|c| c * ELEMENT_TEST_SHEAR_OVER_CALIBRATION);
     let element = ElementTestCost {
         grains: load.grains,
         time_step_s: load.time_step_s,
@@ -575,10 +588,11 @@ pub fn element_test_cost(
         consolidation_grain_steps: consolidation,
         grain_steps_per_cycle: per_cycle,
         max_cycles: load.max_cycles,
-        preparation_s: bulk_cell_s
-            .map(|c| load.deposition_grain_steps * DEPOSITION_GRAIN_STEP_COST * c),
-        consolidation_s: bulk_cell_s.map(|c| consolidation * ELEMENT_TEST_GRAIN_STEP_COST * c),
-        per_cycle_s: bulk_cell_s.map(|c| per_cycle * ELEMENT_TEST_GRAIN_STEP_COST * c),
+        preparation_s: step_s
+            .map(|c| load.deposition_grain_steps * ELEMENT_TEST_DEPOSITION_OVER_CALIBRATION * c),
+        consolidation_s: shear_s.map(|c| consolidation * c),
+        per_cycle_s: shear_s.map(|c| per_cycle * c),
+        dem_throughput: dem.clone(),
     };
     let wall_parts = match (
         element.preparation_s,
@@ -593,17 +607,17 @@ pub fn element_test_cost(
         }),
         _ => None,
     };
-    if let Some(t) = &throughput {
+    if let Some(t) = &dem {
         let now = rayon::current_num_threads();
         if t.threads != now {
             notes.push(format!(
-                "throughput measured with {} threads, this run would use {now}",
+                "DEM rate measured with {} threads, this run would use {now}",
                 t.threads
             ));
         }
         notes.push(format!(
             "an upper bound: {} cycles at most; the test stops at liquefaction, often well \
-             before (DEM costs per grain-step in bulk lattice-cell updates, measured on \
+             before (DEM costs per grain-step against the calibration measured on \
              examples/cyclic_simple_shear.toml: docs/soil.md, \"Cost of an element test\")",
             load.max_cycles
         ));
@@ -623,10 +637,95 @@ pub fn element_test_cost(
                 + load.grains * DEPOSIT_CSV_BYTES_PER_GRAIN
                 + ELEMENT_TEST_PLOT_BYTES) as u64,
         ),
-        throughput,
+        throughput: None,
         notes,
         element_test: Some(element),
     }
+}
+
+/// About [`DEM_CALIBRATION_S`] of the grain solver on this machine with the current threads:
+/// a simple cubic array of [`DEM_CALIBRATION_EDGE`]^3 Hertz-Mindlin grains of 1 mm (the
+/// default sand's material: quartz density, E = 50 MPa, nu = 0.25, friction 0.5, restitution
+/// 0.5), each overlapping its six neighbours by 1e-6 of its diameter, periodic laterally on a
+/// base wall, gravity off, at 0.15 of the critical step. Its grain-steps cost about what a
+/// consolidated packing's do; the ratios to the element test's are measured constants. Kept
+/// for the process: a sweep calibrates once.
+pub fn calibrate_dem(notes: &mut Vec<String>) -> Option<DemThroughput> {
+    static DONE: std::sync::Mutex<Option<DemThroughput>> = std::sync::Mutex::new(None);
+    if let Some(t) = DONE.lock().ok().and_then(|d| d.clone()) {
+        return Some(t);
+    }
+    match calibrate_dem_now() {
+        Ok(t) => {
+            if let Ok(mut d) = DONE.lock() {
+                *d = Some(t.clone());
+            }
+            Some(t)
+        }
+        Err(e) => {
+            notes.push(format!("DEM calibration failed: {e}"));
+            None
+        }
+    }
+}
+
+fn calibrate_dem_now() -> Result<DemThroughput, quicksand_dem::DemError> {
+    use quicksand_dem::{ContactLaw, DVec3, DemConfig, Material, ParticleSpec, System, Wall};
+    let start = Instant::now();
+    let n = DEM_CALIBRATION_EDGE;
+    let radius = 0.5e-3;
+    let spacing = 2.0 * radius * (1.0 - 1e-6);
+    let mut grains = Vec::with_capacity(n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let c = DVec3::new(i as f64 + 0.5, j as f64 + 0.5, 0.0) * spacing
+                    + DVec3::new(0.0, 0.0, radius * (1.0 - 1e-6) + k as f64 * spacing);
+                grains.push(ParticleSpec::at_rest(radius, 0, c));
+            }
+        }
+    }
+    let length = n as f64 * spacing;
+    let mut cfg = DemConfig::new(length, length, 1e-12, 0.2 * radius);
+    cfg.gravity_m_s2 = DVec3::ZERO;
+    let material = Material {
+        density_kg_m3: 2650.0,
+        youngs_modulus_pa: 5e7,
+        poisson_ratio: 0.25,
+    };
+    let mut sys = System::single_material(
+        cfg,
+        material,
+        ContactLaw::hertz_mindlin(0.5, 0.5),
+        &grains,
+        vec![Wall::fixed(DVec3::ZERO, DVec3::Z, 0)],
+    )?;
+    let (critical, _) = sys.critical_time_step();
+    sys.set_time_step(0.15 * critical)?;
+    sys.run(20);
+    let probe = Instant::now();
+    sys.run(20);
+    let per_step = probe.elapsed().as_secs_f64() / 20.0;
+    let reps = DEM_CALIBRATION_REPETITIONS;
+    let steps =
+        ((DEM_CALIBRATION_S / reps as f64 / per_step.max(1e-9)) as usize).clamp(10, 100_000);
+    let mut rates: Vec<f64> = (0..reps)
+        .map(|_| {
+            let timed = Instant::now();
+            sys.run(steps);
+            timed.elapsed().as_secs_f64() / (steps * grains.len()) as f64
+        })
+        .collect();
+    rates.sort_by(f64::total_cmp);
+    Ok(DemThroughput {
+        seconds_per_grain_step: rates[reps / 2],
+        threads: rayon::current_num_threads(),
+        source: format!(
+            "DEM calibrated here in {:.1} s ({} grains, median of {reps} x {steps} steps)",
+            start.elapsed().as_secs_f64(),
+            grains.len()
+        ),
+    })
 }
 
 /// Bytes of one row of `element_test.csv` (ten numbers in `{:e}`): 210, measured on the
@@ -1003,22 +1102,20 @@ mod tests {
         }
     }
 
-    fn throughput() -> Throughput {
-        Throughput {
-            mlups: 100.0,
-            boundary_mlups: 4.0,
-            step_overhead_s: 6e-6,
+    fn dem() -> DemThroughput {
+        DemThroughput {
+            seconds_per_grain_step: 2e-7,
             threads: rayon::current_num_threads(),
             source: "test".into(),
         }
     }
 
     /// The element test's cost is the preparation, the consolidation (a fixed number of
-    /// periods) and `max_cycles` cycles, each part grains x steps x its cost per grain-step at
-    /// the bulk rate; no lattice.
+    /// periods) and `max_cycles` cycles, each part grains x steps x its cost per grain-step
+    /// against the DEM calibration; no lattice.
     #[test]
     fn an_element_test_costs_preparation_consolidation_and_its_cycles() {
-        let c = element_test_cost(&load(30.0), Some(throughput()), Vec::new());
+        let c = element_test_cost(&load(30.0), Some(dem()), Vec::new());
         let e = c.element_test.expect("the element test's parts");
         let per_cycle = 1000.0 * 0.15 / 2.5e-6;
         assert!((e.grain_steps_per_cycle / per_cycle - 1.0).abs() < 1e-12);
@@ -1026,18 +1123,29 @@ mod tests {
         assert!((e.consolidation_grain_steps / consolidation - 1.0).abs() < 1e-12);
         let total = 6e7 + consolidation + 30.0 * per_cycle;
         assert!((c.grain_steps / total - 1.0).abs() < 1e-12);
-        let bulk = 1.0 / 100e6;
-        let wall = 6e7 * DEPOSITION_GRAIN_STEP_COST * bulk
-            + (consolidation + 30.0 * per_cycle) * ELEMENT_TEST_GRAIN_STEP_COST * bulk;
+        let wall = 6e7 * ELEMENT_TEST_DEPOSITION_OVER_CALIBRATION * 2e-7
+            + (consolidation + 30.0 * per_cycle) * ELEMENT_TEST_SHEAR_OVER_CALIBRATION * 2e-7;
         assert!((c.wall_s.unwrap() / wall - 1.0).abs() < 1e-12);
         assert_eq!((c.steps, c.cell_updates, c.vtk_files), (0, 0.0, 0));
         // Ten more cycles cost ten cycles more, and nothing else changes.
-        let d = element_test_cost(&load(40.0), Some(throughput()), Vec::new());
+        let d = element_test_cost(&load(40.0), Some(dem()), Vec::new());
         let extra = d.wall_s.unwrap() - c.wall_s.unwrap();
         assert!((extra / (10.0 * e.per_cycle_s.unwrap()) - 1.0).abs() < 1e-9);
         // Without a throughput: the grain-steps, no wall time.
         let n = element_test_cost(&load(30.0), None, Vec::new());
         assert_eq!(n.grain_steps, c.grain_steps);
         assert!(n.wall_s.is_none() && n.element_test.unwrap().per_cycle_s.is_none());
+    }
+
+    /// The DEM calibration measures a finite, positive rate in about its time.
+    #[test]
+    fn the_dem_calibration_measures_a_rate() {
+        let mut notes = Vec::new();
+        let t = calibrate_dem(&mut notes).expect("a DEM rate");
+        assert!(notes.is_empty(), "{notes:?}");
+        assert!(
+            t.seconds_per_grain_step > 0.0 && t.seconds_per_grain_step < 1e-3,
+            "{t:?}"
+        );
     }
 }

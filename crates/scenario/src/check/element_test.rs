@@ -171,11 +171,7 @@ pub(super) fn check_element_test(
                 lattice_unit: "",
             },
         ];
-        report.cost = Some(estimate_element_test_cost(
-            &load,
-            quicksand_lbm::Collision::default(),
-            throughput,
-        ));
+        report.cost = Some(estimate_element_test_cost(&load, throughput));
         report.element_test = Some(scenario);
     }
 }
