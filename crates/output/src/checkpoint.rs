@@ -42,7 +42,7 @@ use thiserror::Error;
 /// First eight bytes of every checkpoint.
 pub const MAGIC: [u8; 8] = *b"QSANDCKP";
 /// Version of the layout written by this build; files of other versions are refused.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Name of the newest checkpoint in a run folder.
 pub const CHECKPOINT_FILE: &str = "checkpoint.qsc";
 /// Name of the checkpoint before it.

@@ -69,6 +69,7 @@ fn state(
         mechanical_coordination: coordination,
         grains: 1,
         buoyant_overburden_pa: overburden_pa,
+        contact_area_ratio: 0.0,
     }
 }
 

@@ -1,6 +1,7 @@
 //! Built-in verification cases: each compares a computed metric with a published or analytic
 //! reference and a tolerance justified by the literature.
 
+pub mod closure;
 pub mod coupled;
 pub mod cyclic_simple_shear;
 pub mod dem;

@@ -26,12 +26,14 @@ impl LayerRecorder {
                 let a = acc[k].get(i).copied().unwrap_or(0.0);
                 writeln!(
                     w,
-                    "{},{k},{},{},{},{},{ru},{},{},{},{lw},{},{},{},{},{},{},{},{},{a},{}",
+                    "{},{k},{},{},{},{},{},{},{ru},{},{},{},{lw},{},{},{},{},{},{},{},{},{a},{}",
                     s.time_s,
                     l.state.z_mid_m,
                     s.base.acceleration_m_s2,
                     l.state.pore_pressure_pa,
                     l.excess_pore_pressure_pa,
+                    l.state.contact_area_ratio,
+                    l.skeleton_excess_pore_pressure_pa,
                     r.buoyant_overburden_pa,
                     l.state.vertical_effective_stress_pa,
                     r.vertical_effective_stress_pa,
@@ -53,13 +55,15 @@ impl LayerRecorder {
 }
 
 /// Columns of [`LayerRecorder::write_history_csv`].
-pub const HISTORY_COLUMNS: [&str; 21] = [
+pub const HISTORY_COLUMNS: [&str; 23] = [
     "time_s",
     "layer",
     "z_mid_m",
     "base_acceleration_m_s2",
     "pore_pressure_pa",
     "excess_pore_pressure_pa",
+    "contact_area_ratio",
+    "skeleton_excess_pore_pressure_pa",
     "pore_pressure_ratio",
     "sigma_v0_geostatic_pa",
     "vertical_effective_stress_pa",

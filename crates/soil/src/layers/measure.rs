@@ -6,7 +6,7 @@ use glam::DVec3;
 use quicksand_coupling::Grid;
 use quicksand_dem::measure::layer_profile;
 use quicksand_dem::{Motion, System};
-use quicksand_lbm::LatticeD3Q15;
+use quicksand_lbm::{LatticeD3Q15, Stencil, D3Q15};
 use quicksand_sim::CoupledModel;
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +43,14 @@ pub struct LayerState {
     /// box's plan area ([`layer_buoyant_overburden_pa`]). The first record's value is the
     /// sigma'_v0 of r_u.
     pub buoyant_overburden_pa: f64,
+    /// Contact-area ratio a_c of the slab (-, 0 without a lattice; about 0.1 for touching
+    /// grains at 6 lattice cells per diameter): the downward force per plan area that a
+    /// uniform excess pore pressure of 1 Pa exerts on the free grains above a horizontal
+    /// plane, averaged over the planes of the slab ([`layer_contact_area_ratio`]). Near a
+    /// contact the lattice has no fluid node between two grains, so the pressure does not act
+    /// there and the grains feel only (1 - a_c) of the pore pressure: Skempton's (1960)
+    /// effective stress with a finite contact area, sigma = sigma' + (1 - a_c) u.
+    pub contact_area_ratio: f64,
 }
 
 /// Mean lattice pressure (Pa, relative to the reference density) and fluid-cell count per layer.
@@ -117,6 +125,7 @@ pub fn measure_layers(
                 mechanical_coordination: s.coordination.mechanical,
                 grains: s.coordination.grains,
                 buoyant_overburden_pa: overburden[k],
+                contact_area_ratio: 0.0,
             }
         })
         .collect())
@@ -126,13 +135,107 @@ pub fn measure_layers(
 /// buoyant overburden from its fluid density (0 when the model adds no buoyancy to the grains,
 /// which then carry their full weight).
 pub fn measure_model(model: &CoupledModel, layers: &Layers) -> Result<Vec<LayerState>, SoilError> {
-    let p = layer_pore_pressure_pa(model.lattice(), model.coupling().grid(), layers);
+    let grid = model.coupling().grid();
+    let p = layer_pore_pressure_pa(model.lattice(), grid, layers);
     let rho_f = if model.settings().buoyancy {
-        model.coupling().grid().units.density_kg_m3
+        grid.units.density_kg_m3
     } else {
         0.0
     };
-    measure_layers(model.grains(), layers, Some(&p), rho_f)
+    let mut states = measure_layers(model.grains(), layers, Some(&p), rho_f)?;
+    let a = layer_contact_area_ratio(model.lattice(), grid, model.grains(), layers);
+    for (s, a) in states.iter_mut().zip(a) {
+        s.contact_area_ratio = a;
+    }
+    Ok(states)
+}
+
+/// Upward force (N) that a uniform excess pressure of 1 Pa exerts on each lattice body, by
+/// body index (the grain id), through its bounce-back links: a link from fluid node x into a
+/// node covered by body b in direction e_i carries 2 w_i e_i rho_excess per step, and with
+/// p = c_s^2 rho_excess = rho_excess / 3 (lattice units) that is 6 w_i e_i p dx^2 in SI.
+/// The sum vanishes for a fully wetted body (a discrete divergence theorem: the links of a
+/// closed set of nodes sum to zero) and not for grains whose covered nodes touch another
+/// body's or a wall, where links are missing. Only the vertical component is returned.
+fn uniform_pressure_lift_m2(lattice: &LatticeD3Q15, grid: &Grid, bodies: usize) -> Vec<f64> {
+    let d = lattice.dims();
+    let owners = lattice.owners();
+    let dx2 = grid.units.dx_m * grid.units.dx_m;
+    let mut lift = vec![0.0; bodies];
+    let wrap = |v: i64, n: usize, periodic: bool| -> Option<usize> {
+        if periodic {
+            Some(v.rem_euclid(n as i64) as usize)
+        } else {
+            (0..n as i64).contains(&v).then_some(v as usize)
+        }
+    };
+    for z in 0..d.nz {
+        for y in 0..d.ny {
+            for x in 0..d.nx {
+                if lattice.is_solid(d.index(x, y, z)) {
+                    continue;
+                }
+                for i in 1..15 {
+                    let e = D3Q15::E[i];
+                    if e[2] == 0 {
+                        continue;
+                    }
+                    let (Some(xn), Some(yn), Some(zn)) = (
+                        wrap(x as i64 + e[0] as i64, d.nx, grid.periodic[0]),
+                        wrap(y as i64 + e[1] as i64, d.ny, grid.periodic[1]),
+                        wrap(z as i64 + e[2] as i64, d.nz, grid.periodic[2]),
+                    ) else {
+                        continue;
+                    };
+                    let o = owners[d.index(xn, yn, zn)];
+                    if let Some(l) = lift.get_mut(o as usize) {
+                        *l += 6.0 * D3Q15::W[i] * e[2] as f64 * dx2;
+                    }
+                }
+            }
+        }
+    }
+    lift
+}
+
+/// The contact-area ratio a_c of every layer (-, bottom first; [`LayerState::contact_area_ratio`]):
+/// minus the vertical force per plan area that a uniform excess pressure of 1 Pa exerts on the
+/// free grains whose centre lies above a horizontal plane, through their bounce-back links
+/// ([`uniform_pressure_lift_m2`]), averaged over the planes of the slab (a grain counts by the
+/// fraction of the slab's height below its centre, clamped to [0, 1]). The grains above a
+/// plane are pushed down and those below it up where they touch across it: where two grains'
+/// lattice surfaces meet there is no fluid node between them and the pressure is missing from
+/// both, as over the contact area a_c of Skempton's (1960) effective stress
+/// sigma = sigma' + (1 - a_c) u (Skempton, "Effective stress in soils, concrete and rocks",
+/// Pore Pressure and Suction in Soils, Butterworths, 4-16). For the grains in contact the DEM
+/// transmits that part of the pore pressure as contact force, so the Love-Weber sigma'_zz is
+/// sigma - (1 - a_c) u. Zero for a lattice without moving bodies (partially saturated cells,
+/// whose pressure acts on every grain's whole volume).
+pub fn layer_contact_area_ratio(
+    lattice: &LatticeD3Q15,
+    grid: &Grid,
+    sys: &System,
+    layers: &Layers,
+) -> Vec<f64> {
+    let p = sys.particles();
+    let bodies = p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+    let lift = uniform_pressure_lift_m2(lattice, grid, bodies);
+    let b = sys.periodic_box();
+    let area = b.length_x_m * b.length_y_m;
+    (0..layers.count)
+        .map(|k| {
+            let (lo, hi) = layers.bounds_m(k);
+            let mut f = 0.0;
+            for i in 0..p.len() {
+                if !matches!(p.motion[i], Motion::Free) {
+                    continue;
+                }
+                let above = ((p.position_m[i].z - lo) / (hi - lo)).clamp(0.0, 1.0);
+                f += above * lift[p.id[i] as usize];
+            }
+            -f / area
+        })
+        .collect()
 }
 
 /// Fraction (0..=1) of a sphere of centre height `z_centre_m` and radius `radius_m` (> 0) that
@@ -413,6 +516,95 @@ mod tests {
         // Dry grains carry their whole weight.
         let dry = buoyant_overburden_pa(&sys, 0.0, 0.0, g);
         assert!((dry / w[0] - rho_s / (rho_s - rho_f) * top / (top - 0.5 * a)).abs() < 1e-12);
+    }
+
+    /// A uniform excess pressure p at rest bounces back from every link as 2 w_i e_i p / c_s^2
+    /// per step, so the momentum exchange of the lattice itself gives each grain the force
+    /// p times its uniform-pressure lift: zero for a grain wetted all round, equal and opposite
+    /// for two grains whose covered nodes touch (the upper one pushed down). The contact-area
+    /// ratio of a plane between them is then the lift over the plan area.
+    #[test]
+    fn uniform_pressure_lift_is_the_lattice_force_and_vanishes_on_a_wetted_grain() {
+        let dims = Dims {
+            nx: 16,
+            ny: 16,
+            nz: 20,
+        };
+        let units = LatticeUnits {
+            dx_m: 1e-4,
+            dt_s: 1e-5,
+            density_kg_m3: 1000.0,
+        };
+        let rho = 1.002;
+        let lat = lattice(dims, |_| rho);
+        let r = 2.3e-4;
+        let centres = [
+            DVec3::new(4e-4, 4e-4, 5e-4),
+            DVec3::new(4e-4, 4e-4, 5e-4 + 2.0 * r - 1e-6),
+            DVec3::new(1.2e-3, 1.2e-3, 1.2e-3),
+        ];
+        let specs: Vec<ParticleSpec> = centres
+            .iter()
+            .map(|&c| {
+                let mut s = ParticleSpec::at_rest(r, 0, c);
+                s.motion = Motion::Fixed;
+                s
+            })
+            .collect();
+        let mut cfg = DemConfig::new(1.6e-3, 1.6e-3, 2e-5, 1e-5);
+        cfg.time_step_safety = 1.0;
+        let sys = System::new(
+            cfg,
+            vec![Material {
+                density_kg_m3: 2650.0,
+                youngs_modulus_pa: 1e7,
+                poisson_ratio: 0.3,
+            }],
+            &[PairContactLaw {
+                material_a: 0,
+                material_b: 0,
+                law: ContactLaw::hertz_mindlin(0.5, 0.5),
+            }],
+            &specs,
+            Vec::new(),
+        )
+        .unwrap();
+        let mut model =
+            CoupledModel::new(lat, units, DVec3::ZERO, sys, CoupledSettings::default()).unwrap();
+        model.step().unwrap();
+        let grid = model.coupling().grid();
+        let p_pa = units.pressure_pa((rho - 1.0) / 3.0);
+        let lift = uniform_pressure_lift_m2(model.lattice(), grid, 3);
+        let loads = model.hydro_loads();
+        let scale = p_pa * units.dx_m * units.dx_m;
+        for (id, l) in lift.iter().enumerate() {
+            let f = loads[id].force_n.z;
+            assert!(
+                (f - p_pa * l).abs() < 1e-9 * scale,
+                "grain {id}: {f} vs {}",
+                p_pa * l
+            );
+        }
+        assert!(
+            lift[2].abs() < 1e-12 * units.dx_m * units.dx_m,
+            "{}",
+            lift[2]
+        );
+        assert!(lift[1] < -units.dx_m * units.dx_m, "{}", lift[1]);
+        assert!((lift[0] + lift[1]).abs() < 1e-12 * units.dx_m * units.dx_m);
+        let top = centres[1].z;
+        let layers = Layers::new(centres[0].z, top, top - centres[0].z).unwrap();
+        let a = layer_contact_area_ratio(model.lattice(), grid, model.grains(), &layers);
+        assert_eq!(a, vec![0.0]);
+        let mut free = model.grains().clone();
+        for m in &mut free.particles_mut().motion {
+            *m = Motion::Free;
+        }
+        let a = layer_contact_area_ratio(model.lattice(), grid, &free, &layers);
+        // The upper grain's centre is at the top of the slab, above every plane; the lower
+        // one's at its bottom; the wetted one is above the slab and adds nothing.
+        let want = -lift[1] / (1.6e-3 * 1.6e-3);
+        assert!((a[0] - want).abs() < 1e-9 * want, "{} vs {want}", a[0]);
     }
 
     #[test]

@@ -15,8 +15,10 @@
 //!
 //! Shaking is along x. The vertical effective stress is the contact stress sigma'_zz (the
 //! lattice carries only the excess pore pressure, gravity being kept out of the fluid).
-//! r_u = u_excess / sigma'_v0 with both at the same layer and sigma'_v0 the buoyant geostatic
-//! stress at the first record, integral of (1 - n) (rho_s - rho_f) g over the height above
+//! r_u = u_excess / sigma'_v0 with both at the same layer, u_excess the excess of the part of
+//! the pore pressure the grains feel, (1 - a_c) u, a_c the layer's contact-area ratio (the
+//! lattice has no fluid between touching grains; `layer_contact_area_ratio`), and sigma'_v0
+//! the buoyant geostatic stress at the first record, integral of (1 - n) (rho_s - rho_f) g over the height above
 //! the layer's mid-height, as centrifuge and field practice normalise it; the first record's
 //! Love-Weber sigma'_zz is kept beside it, with the ratio 1 - sigma'_v / sigma'_v0 of the
 //! contact stresses, so that the two measures of the same loss of effective stress can be
@@ -34,8 +36,8 @@ pub use base::{BaseState, Frame};
 pub use geometry::Layers;
 pub use history::HISTORY_COLUMNS;
 pub use measure::{
-    buoyant_overburden_pa, layer_buoyant_overburden_pa, layer_pore_pressure_pa, layer_velocity_m_s,
-    measure_layers, measure_model, LayerState,
+    buoyant_overburden_pa, layer_buoyant_overburden_pa, layer_contact_area_ratio,
+    layer_pore_pressure_pa, layer_velocity_m_s, measure_layers, measure_model, LayerState,
 };
 pub use recorder::{LayerRecorder, LayerSample, Sample};
 pub use spectral::{

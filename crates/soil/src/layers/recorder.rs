@@ -17,8 +17,15 @@ pub struct LayerSample {
     pub state: LayerState,
     /// Excess pore pressure: pore pressure less the first record's (Pa).
     pub excess_pore_pressure_pa: f64,
-    /// r_u = excess / sigma'_v0 (-), sigma'_v0 the buoyant geostatic stress of the layer at the
-    /// first record ([`LayerState::buoyant_overburden_pa`]); `None` where sigma'_v0 <= 0.
+    /// Excess of the pore pressure the skeleton carries, (1 - a_c) u less the first record's,
+    /// with a_c the layer's [`LayerState::contact_area_ratio`] (Pa): Skempton's (1960) part of
+    /// the pore pressure in sigma = sigma' + (1 - a_c) u, the part that the lattice's pressure
+    /// exerts on the grains.
+    pub skeleton_excess_pore_pressure_pa: f64,
+    /// r_u = skeleton excess / sigma'_v0 (-), sigma'_v0 the buoyant geostatic stress of the
+    /// layer at the first record ([`LayerState::buoyant_overburden_pa`]); `None` where
+    /// sigma'_v0 <= 0. It is 1 where the pore pressure carries the whole buoyant weight above
+    /// (docs/soil.md, section 4).
     pub pore_pressure_ratio: Option<f64>,
     /// 1 - sigma'_v / sigma'_v0 with both the Love-Weber contact stress sigma'_zz, sigma'_v0 at
     /// the first record (-): the loss of effective stress that r_u measures through the pore
@@ -243,10 +250,12 @@ impl LayerRecorder {
             .enumerate()
             .map(|(k, (s, r))| {
                 let excess = s.pore_pressure_pa - r.pore_pressure_pa;
+                let skeleton = skeleton_pressure_pa(s) - skeleton_pressure_pa(r);
                 LayerSample {
                     state: *s,
                     excess_pore_pressure_pa: excess,
-                    pore_pressure_ratio: pore_pressure_ratio(excess, r),
+                    skeleton_excess_pore_pressure_pa: skeleton,
+                    pore_pressure_ratio: pore_pressure_ratio(skeleton, r),
                     stress_reduction_ratio: stress_reduction_ratio(s, r),
                     velocity_x_lab_m_s: v_lab[k],
                     displacement_x_rel_m: u_rel[k],
@@ -272,8 +281,9 @@ impl LayerRecorder {
         Ok(())
     }
 
-    /// A copy whose pore pressure, excess pore pressure, r_u, effective stresses and
-    /// stress-reduction ratio are low-pass filtered in time: two passes of a centred moving average over `window_s` (a
+    /// A copy whose pore pressure, excess pore pressures, r_u, effective stresses and
+    /// stress-reduction ratio are low-pass filtered in time (the skeleton's pore pressure
+    /// (1 - a_c) u filtered as one series, a_c left as recorded): two passes of a centred moving average over `window_s` (a
     /// triangular kernel of total width 2 `window_s`, shortened at the ends of the record),
     /// the reference values (first record) kept. The lattice fluid is compressible, so the
     /// column rings at its acoustic frequency (quarter wave over the lattice height, at the
@@ -292,6 +302,7 @@ impl LayerRecorder {
                 self.samples.iter().map(|s| f(&s.layers[k].state)).collect()
             };
             let p = smooth(&series(&|l| l.pore_pressure_pa));
+            let psk = smooth(&series(&skeleton_pressure_pa));
             let sv = smooth(&series(&|l| l.vertical_effective_stress_pa));
             let sh = smooth(&series(&|l| l.horizontal_effective_stress_pa));
             let r = self.samples[0].layers[k].state;
@@ -301,7 +312,8 @@ impl LayerRecorder {
                 l.state.vertical_effective_stress_pa = sv[i];
                 l.state.horizontal_effective_stress_pa = sh[i];
                 l.excess_pore_pressure_pa = p[i] - r.pore_pressure_pa;
-                l.pore_pressure_ratio = pore_pressure_ratio(l.excess_pore_pressure_pa, &r);
+                l.skeleton_excess_pore_pressure_pa = psk[i] - skeleton_pressure_pa(&r);
+                l.pore_pressure_ratio = pore_pressure_ratio(l.skeleton_excess_pore_pressure_pa, &r);
                 l.stress_reduction_ratio = stress_reduction_ratio(&l.state, &r);
             }
         }
@@ -324,6 +336,11 @@ impl LayerRecorder {
             })
             .collect()
     }
+}
+
+/// The pore pressure the skeleton carries, (1 - a_c) u (Pa), of a layer state.
+fn skeleton_pressure_pa(state: &LayerState) -> f64 {
+    (1.0 - state.contact_area_ratio) * state.pore_pressure_pa
 }
 
 /// r_u = `excess_pa` / sigma'_v0 (-) with sigma'_v0 the buoyant overburden of the `reference`
