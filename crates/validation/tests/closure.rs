@@ -24,10 +24,21 @@ fn column(replacements: &[(&str, &str)]) -> String {
     s
 }
 
+/// |x| <= the closure tolerance (false for NaN).
+fn within_tolerance(x: f64) -> bool {
+    x.abs() <= CLOSURE_TOLERANCE
+}
+
+/// x > 0 (false for NaN).
+fn positive(x: f64) -> bool {
+    x > 0.0
+}
+
+/// Prints every layer's closure and returns the records outside the tolerance.
 fn report(name: &str, c: &Closure) -> Vec<String> {
     let mut failures = Vec::new();
     for (k, (rest, (t, l))) in c.worst().iter().enumerate() {
-        if !(c.sigma_v0_pa[k] > 0.0) {
+        if !positive(c.sigma_v0_pa[k]) {
             println!("{name} layer {k}: no grains above its mid-height, no r_u");
             continue;
         }
@@ -57,10 +68,10 @@ fn report(name: &str, c: &Closure) -> Vec<String> {
             r.contact_area_ratio,
             r.stress_reduction_ratio,
         );
-        if !(*rest <= CLOSURE_TOLERANCE) {
+        if !within_tolerance(*rest) {
             failures.push(format!("{name} layer {k} at rest: {rest:.4}"));
         }
-        if !c.shaking.is_empty() && !(l.misclosure().abs() <= CLOSURE_TOLERANCE) {
+        if !c.shaking.is_empty() && !within_tolerance(l.misclosure()) {
             failures.push(format!(
                 "{name} layer {k} at t = {t:.4} s: {:+.4}",
                 l.misclosure()

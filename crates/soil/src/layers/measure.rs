@@ -18,8 +18,9 @@ use crate::SoilError;
 pub struct LayerState {
     /// Mid-height (m).
     pub z_mid_m: f64,
-    /// Mean lattice pressure of the slab's fluid cells relative to the reference density (Pa);
-    /// 0 without a lattice.
+    /// Lattice pressure of the slab relative to the reference density (Pa): the mean over its
+    /// lattice planes of each plane's fluid-cell mean ([`layer_pore_pressure_pa`]); 0 without
+    /// a lattice.
     pub pore_pressure_pa: f64,
     /// Fluid cells averaged.
     pub fluid_cells: usize,
@@ -53,8 +54,15 @@ pub struct LayerState {
     pub contact_area_ratio: f64,
 }
 
-/// Mean lattice pressure (Pa, relative to the reference density) and fluid-cell count per layer.
-/// Node (i, j, k) sits at `grid.origin_m + (i + 1/2, j + 1/2, k + 1/2) dx`.
+/// Lattice pressure (Pa, relative to the reference density) and fluid-cell count per layer:
+/// the mean over the layer's lattice planes (those whose node height lies in it) of each
+/// plane's mean over its fluid cells, planes without fluid left out. Node (i, j, k) sits at
+/// `grid.origin_m + (i + 1/2, j + 1/2, k + 1/2) dx`. Each plane counts alike, as each height
+/// does in the slab means of the contact stress and of the overburden it is compared with: a
+/// mean over the layer's fluid cells would weight the heights by their porosity, and at the
+/// deposit's surface, where the porosity rises towards the free water and the pressure falls
+/// towards the drained surface's, it would put the layer's pressure below its mean over the
+/// layer's height (by about a tenth of it in the default column's top layer).
 pub fn layer_pore_pressure_pa(
     lattice: &LatticeD3Q15,
     grid: &Grid,
@@ -63,12 +71,14 @@ pub fn layer_pore_pressure_pa(
     let dims = lattice.dims();
     let dx = grid.units.dx_m;
     let mut sum = vec![0.0; layers.count];
+    let mut planes = vec![0usize; layers.count];
     let mut cells = vec![0usize; layers.count];
     for z in 0..dims.nz {
         let zc = grid.origin_m.z + (z as f64 + 0.5) * dx;
         let Some(k) = layers.index_of(zc) else {
             continue;
         };
+        let (mut plane, mut n) = (0.0, 0usize);
         for y in 0..dims.ny {
             for x in 0..dims.nx {
                 let c = dims.index(x, y, z);
@@ -76,14 +86,20 @@ pub fn layer_pore_pressure_pa(
                     continue;
                 }
                 let rho = lattice.moments(c).density;
-                sum[k] += grid.units.pressure_pa((rho - 1.0) / 3.0);
-                cells[k] += 1;
+                plane += grid.units.pressure_pa((rho - 1.0) / 3.0);
+                n += 1;
             }
+        }
+        if n > 0 {
+            sum[k] += plane / n as f64;
+            planes[k] += 1;
+            cells[k] += n;
         }
     }
     sum.iter()
+        .zip(&planes)
         .zip(&cells)
-        .map(|(s, &n)| (if n > 0 { s / n as f64 } else { 0.0 }, n))
+        .map(|((s, &m), &n)| (if m > 0 { s / m as f64 } else { 0.0 }, n))
         .collect()
 }
 
@@ -349,7 +365,7 @@ mod tests {
     }
 
     #[test]
-    fn pore_pressure_is_the_mean_over_fluid_cells_of_each_layer() {
+    fn pore_pressure_is_the_mean_over_the_planes_of_each_layer() {
         let dims = Dims {
             nx: 4,
             ny: 4,
@@ -361,8 +377,10 @@ mod tests {
             density_kg_m3: 1000.0,
         };
         let mut l = lattice(dims, |c| 1.0 + 1e-3 * dims.coords(c).2 as f64);
-        // A solid cell with a wild value must not count.
-        l.set_solid(1, 1, 3, true).unwrap();
+        // Solid cells do not count, and their plane weighs as much as the others.
+        for (x, y) in [(1, 1), (2, 1), (1, 2), (2, 2), (0, 0), (3, 3)] {
+            l.set_solid(x, y, 3, true).unwrap();
+        }
         let grid = Grid {
             origin_m: DVec3::new(0.0, 0.0, -2e-4),
             units,
@@ -374,18 +392,16 @@ mod tests {
         let p = layer_pore_pressure_pa(&l, &grid, &layers);
         for (k, (pk, n)) in p.iter().enumerate() {
             let (lo, hi) = ((2 * k) as f64, (2 * k + 1) as f64);
-            let (cells, mean) = if k == 1 {
-                (31, (16.0 * lo + 15.0 * hi) / 31.0)
-            } else {
-                (32, 0.5 * (lo + hi))
-            };
-            let expected = units.pressure_pa(1e-3 * mean) / 3.0;
-            assert_eq!(*n, cells);
+            let expected = units.pressure_pa(1e-3 * 0.5 * (lo + hi)) / 3.0;
+            assert_eq!(*n, if k == 1 { 26 } else { 32 });
             assert!(
                 (pk - expected).abs() < 1e-9 * expected.abs().max(1.0),
-                "{k}: {pk}"
+                "{k}: {pk} vs {expected}"
             );
         }
+        // The fluid-cell mean of layer 1 would be (16 * 2 + 10 * 3) / 26 of the unit step.
+        let cell_mean = units.pressure_pa(1e-3 * (16.0 * 2.0 + 10.0 * 3.0) / 26.0) / 3.0;
+        assert!((p[1].0 - cell_mean).abs() > 1e-3 * cell_mean);
     }
 
     #[test]

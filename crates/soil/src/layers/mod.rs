@@ -4,8 +4,10 @@
 //! enough to resolve the r_u profile, thick enough that each layer holds some tens of grains,
 //! which keeps the contact-stress average meaningful). Two kinds of layer membership are used:
 //!
-//! - **Eulerian** (fixed slabs): excess pore pressure (mean lattice pressure of the fluid cells
-//!   whose centre lies in the slab), contact stress tensor (Love-Weber, `dem::measure`, the
+//! - **Eulerian** (fixed slabs): excess pore pressure (the mean over the slab's lattice planes
+//!   of each plane's mean lattice pressure over its fluid cells), the contact-area ratio a_c
+//!   (the part of the pore pressure that does not act on touching grains), contact stress
+//!   tensor (Love-Weber, `dem::measure`, the
 //!   branch vectors clipped to the slab), porosity (exact sphere-slab volumes), coordination
 //!   number of the grains with centre in the slab, and the buoyant overburden at the slab's
 //!   mid-height (the buoyant weight of the grain volume above it over the plan area);
