@@ -6,10 +6,12 @@
 //!   its rest after saturation;
 //! - `column_closure_strong` and `column_closure_weak` (long, `#[ignore]`d): the default column
 //!   (`examples/strong_shaking_short.toml`, `examples/weak_shaking_short.toml`) at rest and
-//!   during 5 cycles at 0.3 g and 3 cycles at 0.025 g. The strong case is a known failure
-//!   (docs/validation.md): the vertical inertia of the grains above each layer, which the
-//!   balance sigma'_v + (1 - a_c) u = W' + I contains and the two ratios do not, reaches 0.05
-//!   of sigma'_v0 at the peaks of the shaking.
+//!   during 5 cycles at 0.3 g and 3 cycles at 0.025 g. Both are known failures
+//!   (docs/validation.md, "Total-stress closure"): under strong shaking the vertical inertia of
+//!   the grains above each layer, which the balance sigma'_v + (1 - a_c) u = W' + I contains
+//!   and the two ratios do not, reaches 0.04-0.06 of sigma'_v0 at the peaks (largest
+//!   misclosures 0.060, 0.072, 0.099 bottom first), and the top layer's fluid balance is open
+//!   (-0.193 strong, -0.054 weak).
 
 use quicksand_scenario::DEFAULT_SCENARIO;
 use quicksand_validation::closure::{column_closure, Closure, CLOSURE_TOLERANCE};
@@ -114,7 +116,7 @@ fn column_closure_at_rest() {
 
 /// The default column under the strong shaking of `examples/strong_shaking_short.toml`.
 #[test]
-#[ignore = "long: about 5 minutes; a known failure, docs/validation.md"]
+#[ignore = "long: about 8 minutes; a known failure, docs/validation.md"]
 fn column_closure_strong() {
     let dir = tempfile::tempdir().unwrap();
     let c = column_closure(&column(&[]), dir.path(), false).unwrap();
@@ -125,7 +127,7 @@ fn column_closure_strong() {
 
 /// The default column under the weak shaking of `examples/weak_shaking_short.toml`.
 #[test]
-#[ignore = "long: about 3 minutes"]
+#[ignore = "long: about 5 minutes; a known failure, docs/validation.md"]
 fn column_closure_weak() {
     let dir = tempfile::tempdir().unwrap();
     let text = column(&[(
