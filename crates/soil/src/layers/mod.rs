@@ -4,8 +4,10 @@
 //! enough to resolve the r_u profile, thick enough that each layer holds some tens of grains,
 //! which keeps the contact-stress average meaningful). Two kinds of layer membership are used:
 //!
-//! - **Eulerian** (fixed slabs): excess pore pressure (mean lattice pressure of the fluid cells
-//!   whose centre lies in the slab), contact stress tensor (Love-Weber, `dem::measure`, the
+//! - **Eulerian** (fixed slabs): excess pore pressure (the mean over the slab's lattice planes
+//!   of each plane's mean lattice pressure over its fluid cells), the contact-area ratio a_c
+//!   (the part of the pore pressure that does not act on touching grains), contact stress
+//!   tensor (Love-Weber, `dem::measure`, the
 //!   branch vectors clipped to the slab), porosity (exact sphere-slab volumes), coordination
 //!   number of the grains with centre in the slab, and the buoyant overburden at the slab's
 //!   mid-height (the buoyant weight of the grain volume above it over the plan area);
@@ -15,8 +17,10 @@
 //!
 //! Shaking is along x. The vertical effective stress is the contact stress sigma'_zz (the
 //! lattice carries only the excess pore pressure, gravity being kept out of the fluid).
-//! r_u = u_excess / sigma'_v0 with both at the same layer and sigma'_v0 the buoyant geostatic
-//! stress at the first record, integral of (1 - n) (rho_s - rho_f) g over the height above
+//! r_u = u_excess / sigma'_v0 with both at the same layer, u_excess the excess of the part of
+//! the pore pressure the grains feel, (1 - a_c) u, a_c the layer's contact-area ratio (the
+//! lattice has no fluid between touching grains; `layer_contact_area_ratio`), and sigma'_v0
+//! the buoyant geostatic stress at the first record, integral of (1 - n) (rho_s - rho_f) g over the height above
 //! the layer's mid-height, as centrifuge and field practice normalise it; the first record's
 //! Love-Weber sigma'_zz is kept beside it, with the ratio 1 - sigma'_v / sigma'_v0 of the
 //! contact stresses, so that the two measures of the same loss of effective stress can be
@@ -34,8 +38,8 @@ pub use base::{BaseState, Frame};
 pub use geometry::Layers;
 pub use history::HISTORY_COLUMNS;
 pub use measure::{
-    buoyant_overburden_pa, layer_buoyant_overburden_pa, layer_pore_pressure_pa, layer_velocity_m_s,
-    measure_layers, measure_model, LayerState,
+    buoyant_overburden_pa, layer_buoyant_overburden_pa, layer_contact_area_ratio,
+    layer_pore_pressure_pa, layer_velocity_m_s, measure_layers, measure_model, LayerState,
 };
 pub use recorder::{LayerRecorder, LayerSample, Sample};
 pub use spectral::{
