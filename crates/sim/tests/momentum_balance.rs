@@ -226,6 +226,7 @@ struct Budget {
     moved_cells: usize,
     /// Largest relative fluid mass drift.
     mass_drift: f64,
+    covering_cells: f64,
     /// Largest grain surface speed (dx/dt).
     max_speed_lu: f64,
 }
@@ -270,12 +271,14 @@ impl Budget {
         );
         println!(
             "  grain-grain contacts begun {}, largest overlap {:.4} dx, nodes moved {}, \
-             largest surface speed {:.4} dx/dt, mass drift {:.3e}",
+             largest surface speed {:.4} dx/dt, mass drift {:.3e} (covering took out {:.1} \
+             cells)",
             self.contacts_begun,
             self.max_overlap_cells,
             self.moved_cells,
             self.max_speed_lu,
-            self.mass_drift
+            self.mass_drift,
+            self.covering_cells
         );
     }
 }
@@ -347,8 +350,11 @@ fn run_with(
                 .filter(|(a, b)| a != b)
                 .count();
             b.moved_cells = b.moved_cells.max(moved);
-            let mass = lat.total_mass() - lat.injected_mass();
+            // With the default `CoverMass::KeepDensity` the net change of the covered cells'
+            // number leaves the fluid at the reference density; it is counted apart.
+            let mass = lat.total_mass() - lat.injected_mass() + lat.covering_mass();
             b.mass_drift = b.mass_drift.max((mass / m0 - 1.0).abs());
+            b.covering_cells = lat.covering_mass();
         }
         for i in 0..p.len() {
             let speed = (p.velocity_m_s[i].length()
