@@ -23,7 +23,7 @@ fn the_default_shaking_scenario_is_runnable_without_warnings() {
 
 #[test]
 fn a_shaking_run_too_short_for_its_shaking_or_with_the_wrong_gravity_is_refused() {
-    let r = check(&DEFAULT_SCENARIO.replace("steps = 50000", "steps = 1000"));
+    let r = check(&DEFAULT_SCENARIO.replace("steps = 133336", "steps = 1000"));
     assert!(keys(&r).contains(&"run.steps"), "{:?}", r.problems);
     let r = check(&DEFAULT_SCENARIO.replace("-490.3325", "-9.81"));
     assert!(
@@ -33,12 +33,46 @@ fn a_shaking_run_too_short_for_its_shaking_or_with_the_wrong_gravity_is_refused(
     );
     let r = check(&DEFAULT_SCENARIO.replace("cells = [36, 36, 84]", "cells = [36, 36, 50]"));
     assert!(keys(&r).contains(&"domain.cells"), "{:?}", r.problems);
-    let r = check(&DEFAULT_SCENARIO.replace("sound_speed_m_s = 30.0", "sound_speed_m_s = 5.0"));
+    let r = check(&DEFAULT_SCENARIO.replace("sound_speed_m_s = 80.0", "sound_speed_m_s = 5.0"));
     assert!(r.runnable(), "{:?}", r.problems);
     assert!(
         r.warnings.iter().any(|w| w.message.contains("K_f / (n M)")),
         "{:?}",
         r.warnings
+    );
+}
+
+/// Skempton's B = 1 / (1 + n M / K_f) is reported; a fluid too compliant for a saturated
+/// sample (B < 0.95) is warned about on `fluid.sound_speed_m_s`, with the sound speed that
+/// gives 0.95, and the default's 80 m/s is not.
+#[test]
+fn skempton_b_is_reported_and_a_compliant_fluid_is_warned_about() {
+    let b = |r: &CheckReport| {
+        r.quantities
+            .iter()
+            .find(|q| q.name.starts_with("Skempton's B"))
+            .and_then(|q| q.si)
+            .expect("Skempton's B is reported")
+    };
+    let r = check(DEFAULT_SCENARIO);
+    assert!((0.95..1.0).contains(&b(&r)), "{}", b(&r));
+    let text = DEFAULT_SCENARIO
+        .replace("sound_speed_m_s = 80.0", "sound_speed_m_s = 30.0")
+        .replace("steps = 133336", "steps = 50000");
+    let r = check(&text);
+    assert!(r.runnable(), "{:?}", r.problems);
+    assert!(b(&r) < 0.95, "{}", b(&r));
+    let w: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("Skempton's B"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert_eq!(w[0].key, "fluid.sound_speed_m_s");
+    assert!(
+        w[0].message.contains("m/s gives B = 0.95"),
+        "{}",
+        w[0].message
     );
 }
 

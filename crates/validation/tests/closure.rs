@@ -13,12 +13,15 @@
 //!   misclosures 0.060, 0.072, 0.099 bottom first), and the top layer's fluid balance is open
 //!   (-0.193 strong, -0.054 weak).
 
-use quicksand_scenario::DEFAULT_SCENARIO;
 use quicksand_validation::closure::{column_closure, Closure, CLOSURE_TOLERANCE};
+use quicksand_validation::soil::{
+    default_scenario_at, QUICK_SOUND_SPEED_M_S, SHIPPED_SOUND_SPEED_M_S,
+};
 
-/// The embedded default column with `replacements` (each pattern must occur).
-fn column(replacements: &[(&str, &str)]) -> String {
-    let mut s = DEFAULT_SCENARIO.to_string();
+/// The embedded default column at sound speed `sound_speed_m_s` (m/s) with `replacements` (each
+/// pattern must occur).
+fn column(sound_speed_m_s: f64, replacements: &[(&str, &str)]) -> String {
+    let mut s = default_scenario_at(sound_speed_m_s);
     for (from, to) in replacements {
         assert!(s.contains(from), "{from}");
         s = s.replace(from, to);
@@ -92,11 +95,14 @@ fn report(name: &str, c: &Closure) -> Vec<String> {
 /// 6 cells per diameter, docs/soil.md, section 4).
 #[test]
 fn column_closure_at_rest() {
-    let text = column(&[
-        ("grains = 400", "grains = 150"),
-        ("cells = [36, 36, 84]", "cells = [36, 36, 42]"),
-        ("layer_thickness_m = 2.5e-3", "layer_thickness_m = 1.2e-3"),
-    ]);
+    let text = column(
+        QUICK_SOUND_SPEED_M_S,
+        &[
+            ("grains = 400", "grains = 150"),
+            ("cells = [36, 36, 84]", "cells = [36, 36, 42]"),
+            ("layer_thickness_m = 2.5e-3", "layer_thickness_m = 1.2e-3"),
+        ],
+    );
     let dir = tempfile::tempdir().unwrap();
     let c = column_closure(&text, dir.path(), true).unwrap();
     assert!(c.shaking.is_empty());
@@ -119,7 +125,7 @@ fn column_closure_at_rest() {
 #[ignore = "long: about 8 minutes; a known failure, docs/validation.md"]
 fn column_closure_strong() {
     let dir = tempfile::tempdir().unwrap();
-    let c = column_closure(&column(&[]), dir.path(), false).unwrap();
+    let c = column_closure(&column(SHIPPED_SOUND_SPEED_M_S, &[]), dir.path(), false).unwrap();
     assert!(!c.shaking.is_empty());
     let failures = report("strong", &c);
     assert!(failures.is_empty(), "{failures:?}");
@@ -130,10 +136,13 @@ fn column_closure_strong() {
 #[ignore = "long: about 5 minutes; a known failure, docs/validation.md"]
 fn column_closure_weak() {
     let dir = tempfile::tempdir().unwrap();
-    let text = column(&[(
-        r#"excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5 }"#,
-        r#"excitation = { kind = "sine", amplitude_g = 0.025, frequency_hz = 2.0, cycles = 3 }"#,
-    )]);
+    let text = column(
+        SHIPPED_SOUND_SPEED_M_S,
+        &[(
+            r#"excitation = { kind = "sine", amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5 }"#,
+            r#"excitation = { kind = "sine", amplitude_g = 0.025, frequency_hz = 2.0, cycles = 3 }"#,
+        )],
+    );
     let c = column_closure(&text, dir.path(), false).unwrap();
     assert!(!c.shaking.is_empty());
     let failures = report("weak", &c);

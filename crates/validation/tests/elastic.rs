@@ -27,8 +27,6 @@ use quicksand_soil::shear_probe::pseudo_static_shear;
 
 /// The issue's tolerance on the spectral peak against Vs / (4 H).
 const TOL: f64 = 0.2;
-/// Model time step of the default column (s).
-const DT_S: f64 = 3.2075e-6;
 /// Base pulse amplitude (prototype g).
 const AMPLITUDE_G: f64 = 0.002;
 /// Probe acceleration over the pulse's peak (model) acceleration: a strain of ~4e-7, on the
@@ -80,8 +78,13 @@ fn a_weak_pulse_resonates_at_the_quarter_wave_frequency_of_the_measured_shear_mo
     );
 
     // The pulse, peaking at the predicted frequency (prototype = model / N), then free vibration.
-    let steps = ((0.005 + RECORD_S) / DT_S).ceil() as u64;
+    // The shear resonance does not depend on the pore fluid's compressibility (the fluid moves
+    // with the grains in a shear wave), so the quick fluid of the liquefaction cases serves.
+    let speed = quicksand_validation::soil::QUICK_SOUND_SPEED_M_S;
+    let steps =
+        ((0.005 + RECORD_S) / quicksand_validation::soil::default_column_dt_s(speed)).ceil() as u64;
     let text = quicksand_validation::soil::default_column(
+        speed,
         steps,
         &format!(
             r#"{{ kind = "ricker", amplitude_g = {AMPLITUDE_G}, peak_frequency_hz = {} }}"#,

@@ -17,20 +17,29 @@
 //! The thresholds are the issue's (they paraphrase the seed paper's findings and the usual
 //! liquefaction criterion r_u >= 0.9); pore pressures and effective stresses are the ones
 //! filtered over the column's acoustic period (docs/soil.md, section 5), as in the run's summary.
-//! The quick cases take about two minutes each in an optimised build on two cores.
+//! The quick cases run the column's fluid at 30 m/s (`QUICK_SOUND_SPEED_M_S`, Skempton's B 0.76)
+//! instead of the shipped 80 m/s (B 0.96), 2.7 times fewer fluid steps: in the sound-speed
+//! study of docs/soil.md, section 10, peak r_u agreed within 2 % between the two and the time to
+//! r_u = 0.9 within 16 %, far inside these thresholds. They take about two minutes each in an
+//! optimised build on two cores. The long cases run the shipped fluid.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use quicksand_run::coupled::run_coupled;
 use quicksand_scenario::Scenario;
+use quicksand_validation::soil::{
+    default_column_dt_s, QUICK_SOUND_SPEED_M_S, SHIPPED_SOUND_SPEED_M_S,
+};
 
-/// The embedded default scenario (docs/soil.md, section 6) with the base amplitude, the number
-/// of cycles and the dissipation time (s, model time) replaced.
-fn scenario(amplitude_g: f64, cycles: u32, dissipation_s: f64) -> String {
-    let dt = 3.2075e-6;
+/// The embedded default scenario (docs/soil.md, section 6) at sound speed `sound_speed_m_s`
+/// (m/s) with the base amplitude, the number of cycles and the dissipation time (s, model time)
+/// replaced.
+fn scenario(sound_speed_m_s: f64, amplitude_g: f64, cycles: u32, dissipation_s: f64) -> String {
+    let dt = default_column_dt_s(sound_speed_m_s);
     let steps = ((0.005 + 0.01 * cycles as f64 + dissipation_s) / dt).ceil() as u64 + 2;
     let out = quicksand_validation::soil::default_column(
+        sound_speed_m_s,
         steps,
         &format!(
             r#"{{ kind = "sine", amplitude_g = {amplitude_g}, frequency_hz = 2.0, cycles = {cycles} }}"#
@@ -87,8 +96,11 @@ struct Case {
     cycles: u32,
 }
 
-fn run(amplitude_g: f64, cycles: u32, dissipation_s: f64) -> Case {
-    run_text(&scenario(amplitude_g, cycles, dissipation_s), cycles)
+fn run(sound_speed_m_s: f64, amplitude_g: f64, cycles: u32, dissipation_s: f64) -> Case {
+    run_text(
+        &scenario(sound_speed_m_s, amplitude_g, cycles, dissipation_s),
+        cycles,
+    )
 }
 
 /// Runs the scenario `text` (a sine of `cycles` cycles) in a temporary folder.
@@ -142,7 +154,7 @@ fn at(h: &[Row], t_s: f64) -> Row {
 
 #[test]
 fn strong_shaking_liquefies_the_upper_third_and_degrades_the_surface_motion() {
-    check_strong(&run(0.3, 5, 0.0));
+    check_strong(&run(QUICK_SOUND_SPEED_M_S, 0.3, 5, 0.0));
 }
 
 /// The checks of the strong case: r_u and coordination in every layer of the upper third,
@@ -233,7 +245,7 @@ fn check_strong(c: &Case) {
 #[test]
 #[ignore]
 fn after_strong_shaking_the_pore_pressure_dissipates_and_the_surface_settles() {
-    let c = run(0.3, 5, 0.105);
+    let c = run(SHIPPED_SOUND_SPEED_M_S, 0.3, 5, 0.105);
     let mut tenth_lost_s = Vec::new();
     for (k, h) in &c.layers {
         let (shaken, end) = (at(h, c.shaking_end_s), *h.last().unwrap());
@@ -266,7 +278,7 @@ fn after_strong_shaking_the_pore_pressure_dissipates_and_the_surface_settles() {
 
 #[test]
 fn weak_shaking_leaves_the_deposit_intact() {
-    check_weak(&run(0.025, 5, 0.0));
+    check_weak(&run(QUICK_SOUND_SPEED_M_S, 0.025, 5, 0.0));
 }
 
 /// The checks of the weak case: peak r_u below 0.3 at every depth, coordination within 10 %.

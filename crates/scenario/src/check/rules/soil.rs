@@ -181,7 +181,7 @@ impl Rules<'_> {
                 "",
             ),
             quantity(
-                "skeleton constrained modulus M (Hertz-Mindlin)",
+                "skeleton constrained modulus M (Walton smooth limit)",
                 Some(column.constrained_modulus_pa),
                 "Pa",
                 None,
@@ -191,6 +191,20 @@ impl Rules<'_> {
                 "K_f / (n M)",
                 Some(column.fluid_to_skeleton_stiffness),
                 "-",
+                None,
+                "",
+            ),
+            quantity(
+                "Skempton's B = 1 / (1 + n M / K_f)",
+                Some(column.skempton_b),
+                "-",
+                None,
+                "",
+            ),
+            quantity(
+                "sound speed for B = 0.95",
+                Some(column.saturating_sound_speed_m_s),
+                "m/s",
                 None,
                 "",
             ),
@@ -266,6 +280,21 @@ impl Rules<'_> {
                 "",
             ),
         ]);
+        if let Some(csr) = shaking_csr(
+            s,
+            &stats,
+            &column,
+            excitation.peak_acceleration_m_s2(),
+            g_level,
+        ) {
+            rows.push(quantity(
+                "cyclic stress ratio at mid-depth (Seed-Idriss)",
+                Some(csr),
+                "-",
+                None,
+                "",
+            ));
+        }
         if let Some(c) = g_level {
             rows.push(quantity(
                 "prototype thickness N H",
@@ -293,6 +322,23 @@ impl Rules<'_> {
                 ),
             );
         }
+        if column.fluid_to_skeleton_stiffness >= 1.0
+            && column.skempton_b < quicksand_soil::column::SATURATED_B
+        {
+            self.warn(
+                "fluid.sound_speed_m_s",
+                format!(
+                    "Skempton's B = {:.3} < {}: a laboratory sample this compliant would not \
+                     count as saturated (an undrained load raises the pore pressure by B times \
+                     the load); a sound speed of {:.0} m/s gives B = {} at mid-depth \
+                     (docs/soil.md, section 10)",
+                    column.skempton_b,
+                    quicksand_soil::column::SATURATED_B,
+                    column.saturating_sound_speed_m_s.ceil(),
+                    quicksand_soil::column::SATURATED_B
+                ),
+            );
+        }
         if column.drainage_to_loading < 1.0 {
             self.warn(
                 "fluid.kinematic_viscosity_m2_s",
@@ -315,6 +361,36 @@ impl Rules<'_> {
         }
         rows
     }
+}
+
+/// The cyclic stress ratio of the shaking at the deposit's mid-depth by Seed and Idriss's
+/// simplified procedure (`quicksand_soil::column::simplified_cyclic_stress_ratio`), with the
+/// base's peak acceleration (the column's amplification left out) over the grains' gravity, the
+/// estimated porosity and the prototype depth (model depth times the g-level); `None` without
+/// grains or gravity, or where the procedure does not apply.
+fn shaking_csr(
+    s: &Scenario,
+    stats: &quicksand_soil::deposit::DepositStats,
+    column: &quicksand_soil::column::ColumnNumbers,
+    peak_acceleration_m_s2: f64,
+    g_level: Option<quicksand_soil::scaling::Centrifuge>,
+) -> Option<f64> {
+    let gs = s.grains.as_ref()?;
+    let g = gs.gravity_m_s2.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(g > 0.0) {
+        return None;
+    }
+    let rho_f = s.fluid.density_kg_m3;
+    let buoyant = (1.0 - stats.porosity) * (gs.density_kg_m3 - rho_f);
+    let half_depth_m = 0.5 * (stats.surface_height_m - stats.base_level_m);
+    let depth = g_level.map_or(half_depth_m, |c| c.length_to_prototype_m(half_depth_m));
+    quicksand_soil::column::simplified_cyclic_stress_ratio(
+        peak_acceleration_m_s2 / g,
+        column.saturated_density_kg_m3,
+        buoyant,
+        depth,
+    )
+    .ok()
 }
 
 /// The grains of a run with `[deposit]`, for the wall-time estimate: the diameters it will
