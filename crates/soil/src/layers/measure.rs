@@ -8,6 +8,7 @@ use quicksand_dem::measure::layer_profile;
 use quicksand_dem::{Motion, System};
 use quicksand_lbm::{LatticeD3Q15, Stencil, D3Q15};
 use quicksand_sim::CoupledModel;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::Layers;
@@ -73,23 +74,29 @@ pub fn layer_pore_pressure_pa(
     let mut sum = vec![0.0; layers.count];
     let mut planes = vec![0usize; layers.count];
     let mut cells = vec![0usize; layers.count];
-    for z in 0..dims.nz {
-        let zc = grid.origin_m.z + (z as f64 + 0.5) * dx;
-        let Some(k) = layers.index_of(zc) else {
-            continue;
-        };
-        let (mut plane, mut n) = (0.0, 0usize);
-        for y in 0..dims.ny {
-            for x in 0..dims.nx {
-                let c = dims.index(x, y, z);
-                if lattice.is_solid(c) {
-                    continue;
+    // Each plane's sum in parallel, in the same order as one thread would take it; the planes
+    // are combined in z order, so the result does not depend on the thread count.
+    let per_plane: Vec<Option<(usize, f64, usize)>> = (0..dims.nz)
+        .into_par_iter()
+        .map(|z| {
+            let zc = grid.origin_m.z + (z as f64 + 0.5) * dx;
+            let k = layers.index_of(zc)?;
+            let (mut plane, mut n) = (0.0, 0usize);
+            for y in 0..dims.ny {
+                for x in 0..dims.nx {
+                    let c = dims.index(x, y, z);
+                    if lattice.is_solid(c) {
+                        continue;
+                    }
+                    let rho = lattice.moments(c).density;
+                    plane += grid.units.pressure_pa((rho - 1.0) / 3.0);
+                    n += 1;
                 }
-                let rho = lattice.moments(c).density;
-                plane += grid.units.pressure_pa((rho - 1.0) / 3.0);
-                n += 1;
             }
-        }
+            Some((k, plane, n))
+        })
+        .collect();
+    for (k, plane, n) in per_plane.into_iter().flatten() {
         if n > 0 {
             sum[k] += plane / n as f64;
             planes[k] += 1;
@@ -185,31 +192,43 @@ fn uniform_pressure_lift_m2(lattice: &LatticeD3Q15, grid: &Grid, bodies: usize) 
             (0..n as i64).contains(&v).then_some(v as usize)
         }
     };
-    for z in 0..d.nz {
-        for y in 0..d.ny {
-            for x in 0..d.nx {
-                if lattice.is_solid(d.index(x, y, z)) {
-                    continue;
-                }
-                for i in 1..15 {
-                    let e = D3Q15::E[i];
-                    if e[2] == 0 {
+    // The links of each plane in parallel, as (body, direction) in the order one thread would
+    // meet them; the sums are then taken in that order, plane after plane, so the result does
+    // not depend on the thread count.
+    let per_plane: Vec<Vec<(u32, u8)>> = (0..d.nz)
+        .into_par_iter()
+        .map(|z| {
+            let mut found = Vec::new();
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    if lattice.is_solid(d.index(x, y, z)) {
                         continue;
                     }
-                    let (Some(xn), Some(yn), Some(zn)) = (
-                        wrap(x as i64 + e[0] as i64, d.nx, grid.periodic[0]),
-                        wrap(y as i64 + e[1] as i64, d.ny, grid.periodic[1]),
-                        wrap(z as i64 + e[2] as i64, d.nz, grid.periodic[2]),
-                    ) else {
-                        continue;
-                    };
-                    let o = owners[d.index(xn, yn, zn)];
-                    if let Some(l) = lift.get_mut(o as usize) {
-                        *l += 6.0 * D3Q15::W[i] * e[2] as f64 * dx2;
+                    for i in 1..15 {
+                        let e = D3Q15::E[i];
+                        if e[2] == 0 {
+                            continue;
+                        }
+                        let (Some(xn), Some(yn), Some(zn)) = (
+                            wrap(x as i64 + e[0] as i64, d.nx, grid.periodic[0]),
+                            wrap(y as i64 + e[1] as i64, d.ny, grid.periodic[1]),
+                            wrap(z as i64 + e[2] as i64, d.nz, grid.periodic[2]),
+                        ) else {
+                            continue;
+                        };
+                        let o = owners[d.index(xn, yn, zn)];
+                        if (o as usize) < bodies {
+                            found.push((o, i as u8));
+                        }
                     }
                 }
             }
-        }
+            found
+        })
+        .collect();
+    for (o, i) in per_plane.iter().flatten() {
+        let i = *i as usize;
+        lift[*o as usize] += 6.0 * D3Q15::W[i] * D3Q15::E[i][2] as f64 * dx2;
     }
     lift
 }
@@ -681,6 +700,167 @@ mod tests {
                 l.pore_pressure_pa
             );
             assert!(l.fluid_cells < 4 * 144);
+        }
+    }
+
+    /// The old one-thread scans, kept as the plain references of the parallel ones.
+    fn pore_pressure_serial(
+        lattice: &LatticeD3Q15,
+        grid: &Grid,
+        layers: &Layers,
+    ) -> Vec<(f64, usize)> {
+        let dims = lattice.dims();
+        let dx = grid.units.dx_m;
+        let mut sum = vec![0.0; layers.count];
+        let mut planes = vec![0usize; layers.count];
+        let mut cells = vec![0usize; layers.count];
+        for z in 0..dims.nz {
+            let zc = grid.origin_m.z + (z as f64 + 0.5) * dx;
+            let Some(k) = layers.index_of(zc) else {
+                continue;
+            };
+            let (mut plane, mut n) = (0.0, 0usize);
+            for y in 0..dims.ny {
+                for x in 0..dims.nx {
+                    let c = dims.index(x, y, z);
+                    if lattice.is_solid(c) {
+                        continue;
+                    }
+                    let rho = lattice.moments(c).density;
+                    plane += grid.units.pressure_pa((rho - 1.0) / 3.0);
+                    n += 1;
+                }
+            }
+            if n > 0 {
+                sum[k] += plane / n as f64;
+                planes[k] += 1;
+                cells[k] += n;
+            }
+        }
+        sum.iter()
+            .zip(&planes)
+            .zip(&cells)
+            .map(|((s, &m), &n)| (if m > 0 { s / m as f64 } else { 0.0 }, n))
+            .collect()
+    }
+
+    fn lift_serial(lattice: &LatticeD3Q15, grid: &Grid, bodies: usize) -> Vec<f64> {
+        let d = lattice.dims();
+        let owners = lattice.owners();
+        let dx2 = grid.units.dx_m * grid.units.dx_m;
+        let mut lift = vec![0.0; bodies];
+        let wrap = |v: i64, n: usize, periodic: bool| -> Option<usize> {
+            if periodic {
+                Some(v.rem_euclid(n as i64) as usize)
+            } else {
+                (0..n as i64).contains(&v).then_some(v as usize)
+            }
+        };
+        for z in 0..d.nz {
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    if lattice.is_solid(d.index(x, y, z)) {
+                        continue;
+                    }
+                    for i in 1..15 {
+                        let e = D3Q15::E[i];
+                        if e[2] == 0 {
+                            continue;
+                        }
+                        let (Some(xn), Some(yn), Some(zn)) = (
+                            wrap(x as i64 + e[0] as i64, d.nx, grid.periodic[0]),
+                            wrap(y as i64 + e[1] as i64, d.ny, grid.periodic[1]),
+                            wrap(z as i64 + e[2] as i64, d.nz, grid.periodic[2]),
+                        ) else {
+                            continue;
+                        };
+                        let o = owners[d.index(xn, yn, zn)];
+                        if let Some(l) = lift.get_mut(o as usize) {
+                            *l += 6.0 * D3Q15::W[i] * e[2] as f64 * dx2;
+                        }
+                    }
+                }
+            }
+        }
+        lift
+    }
+
+    /// The parallel layer scans give bit for bit the one-thread scans' results, on one thread
+    /// and on three, for moving grains across the periodic x and y seams of a non-uniform fluid.
+    #[test]
+    fn layer_scans_match_their_serial_references_on_any_thread_count() {
+        let dims = Dims {
+            nx: 14,
+            ny: 12,
+            nz: 16,
+        };
+        let units = LatticeUnits {
+            dx_m: 1e-4,
+            dt_s: 1e-5,
+            density_kg_m3: 1000.0,
+        };
+        let lat = lattice(dims, |c| {
+            let (x, y, z) = dims.coords(c);
+            1.0 + 1e-3 * ((x * 7 + y * 3 + z * 5) % 11) as f64
+        });
+        let specs: Vec<ParticleSpec> = [
+            DVec3::new(0.5e-4, 3e-4, 3e-4),
+            DVec3::new(8e-4, 1.15e-3, 8e-4),
+            DVec3::new(8e-4, 6e-4, 1.2e-3),
+        ]
+        .iter()
+        .map(|&c| {
+            let mut s = ParticleSpec::at_rest(2.2e-4, 0, c);
+            s.velocity_m_s = DVec3::new(0.3, -0.2, 0.1);
+            s
+        })
+        .collect();
+        let mut cfg = DemConfig::new(1.4e-3, 1.2e-3, 1e-5, 1e-5);
+        cfg.time_step_safety = 1.0;
+        let sys = System::new(
+            cfg,
+            vec![Material {
+                density_kg_m3: 2650.0,
+                youngs_modulus_pa: 1e7,
+                poisson_ratio: 0.3,
+            }],
+            &[PairContactLaw {
+                material_a: 0,
+                material_b: 0,
+                law: ContactLaw::hertz_mindlin(0.5, 0.5),
+            }],
+            &specs,
+            Vec::new(),
+        )
+        .unwrap();
+        let mut model =
+            CoupledModel::new(lat, units, DVec3::ZERO, sys, CoupledSettings::default()).unwrap();
+        let layers = Layers::new(0.0, 1.6e-3, 3e-4).unwrap();
+        for _ in 0..3 {
+            model.step().unwrap();
+            let grid = model.coupling().grid();
+            let p_ref = pore_pressure_serial(model.lattice(), grid, &layers);
+            let l_ref = lift_serial(model.lattice(), grid, 3);
+            assert!(l_ref.iter().any(|&v| v != 0.0));
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let (p, l) = pool.install(|| {
+                    (
+                        layer_pore_pressure_pa(model.lattice(), grid, &layers),
+                        uniform_pressure_lift_m2(model.lattice(), grid, 3),
+                    )
+                });
+                let bits = |v: &[(f64, usize)]| -> Vec<(u64, usize)> {
+                    v.iter().map(|&(a, n)| (a.to_bits(), n)).collect()
+                };
+                assert_eq!(bits(&p), bits(&p_ref), "{threads} threads");
+                let lb: Vec<u64> = l.iter().map(|v| v.to_bits()).collect();
+                let lr: Vec<u64> = l_ref.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(lb, lr, "{threads} threads");
+            }
         }
     }
 }
