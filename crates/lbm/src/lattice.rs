@@ -97,6 +97,9 @@ pub struct Lattice<T: Real, S: Stencil<Q>, const Q: usize> {
     collision: Collision,
     relax: Relaxation,
     flags: Vec<u8>,
+    /// Number of zero entries of `flags`, kept with them (so that the density shift of every
+    /// step pair needs no count over the lattice).
+    fluid: usize,
     pops: PopulationBuffer<T>,
     stride: usize,
     layout: MemLayout,
@@ -194,6 +197,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             collision: config.collision,
             relax,
             flags: vec![0; d.cells()],
+            fluid: d.cells(),
             pops,
             stride,
             layout,
@@ -331,6 +335,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         let c = d.index(x, y, z);
         let was = self.flags[c] != 0;
         self.flags[c] = u8::from(solid);
+        self.fluid = self.fluid + usize::from(was) - usize::from(solid);
         self.owner[c] = NO_BODY;
         if was && !solid {
             let feq = equilibrium::<S, Q>(1.0, [0.0; 3]);
@@ -585,6 +590,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         for &(c, _) in &covered {
             self.flags[c] = 1;
         }
+        self.fluid -= covered.len();
         let mut refill = Vec::with_capacity(uncovered.len());
         for &(c, b) in &uncovered {
             let (x, y, z) = d.coords(c);
@@ -608,6 +614,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             self.flags[c] = 0;
             self.write_cell(c, &equilibrium::<S, Q>(rho, u));
         }
+        self.fluid += uncovered.len();
         if !changes.is_empty() {
             self.plan.update_cells::<S, Q>(
                 &d,
@@ -648,9 +655,11 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         let lead = self.layout.row(0);
         let flags = &self.flags;
         let rest = &mut self.pops.as_mut_slice()[lead..self.stride];
-        // Row r's cells sit at lead + r * pitch + x (see `MemLayout`); one row per chunk.
+        // Row r's cells sit at lead + r * pitch + x (see `MemLayout`); one row per chunk, at
+        // least 64 rows per task (a row of a small lattice is a few dozen cells).
         rest.par_chunks_mut(pitch)
             .zip(flags.par_chunks(nx))
+            .with_min_len(64)
             .for_each(|(slots, row_flags)| {
                 for (v, &f) in slots.iter_mut().zip(row_flags) {
                     if f == 0 {
@@ -950,7 +959,12 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
 
     /// Number of fluid cells.
     pub fn fluid_cells(&self) -> usize {
-        self.flags
+        self.fluid
+    }
+
+    /// Number of fluid cells counted over the flags (what [`Lattice::fluid_cells`] keeps).
+    fn count_fluid(flags: &[u8]) -> usize {
+        flags
             .par_chunks(1 << 16)
             .map(|f| f.iter().filter(|&&f| f == 0).count())
             .sum()

@@ -68,6 +68,8 @@ fn incremental_plan_equals_full_rebuild() {
             }
         }
         lat.cover_cells(&cover).unwrap();
+        let counted = lat.flags().iter().filter(|&&f| f == 0).count();
+        assert_eq!(lat.fluid_cells(), counted, "round {round} fluid cells kept");
         lat.step();
         lat.step();
         let mut full = Plan::default();

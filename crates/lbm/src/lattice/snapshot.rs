@@ -261,6 +261,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         self.steps = snap.steps;
         self.swapped = snap.swapped;
         self.flags.clone_from(&snap.flags);
+        self.fluid = Self::count_fluid(&self.flags);
         self.owner.clone_from(&snap.owners);
         self.bodies.clone_from(&snap.body_motion);
         self.exchange.clone_from(&snap.exchange);
