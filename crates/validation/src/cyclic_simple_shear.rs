@@ -65,7 +65,8 @@ use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
 use quicksand_soil::deposit::prepare;
 use quicksand_soil::element_test::{
     element_system, half_cycle_pore_pressure, seed_pore_pressure_ratio, CellSpec,
-    CyclicSimpleShear, CyclicSimpleShearSpec, CyclicSimpleShearTest, StopReason,
+    CyclicSimpleShear, CyclicSimpleShearSpec, CyclicSimpleShearTest, Drainage, StopReason,
+    UndrainedFluid,
 };
 
 use crate::report::{Case, CaseResult};
@@ -367,6 +368,33 @@ pub fn shear(
     seed: u64,
     stop_after_both: bool,
 ) -> Result<CyclicSimpleShear, Box<dyn std::error::Error>> {
+    shear_in(
+        grains,
+        cell_m,
+        deposition_friction,
+        csr,
+        period_s,
+        max_cycles,
+        seed,
+        stop_after_both,
+        None,
+    )
+}
+
+/// [`shear`] at constant volume (`fluid` `None`) or undrained with the resolved pore fluid
+/// `fluid`.
+#[allow(clippy::too_many_arguments)]
+pub fn shear_in(
+    grains: usize,
+    cell_m: Option<f64>,
+    deposition_friction: Option<f64>,
+    csr: f64,
+    period_s: f64,
+    max_cycles: f64,
+    seed: u64,
+    stop_after_both: bool,
+    fluid: Option<UndrainedFluid>,
+) -> Result<CyclicSimpleShear, Box<dyn std::error::Error>> {
     let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
     let mut spec = scenario.deposit_spec("default.toml")?;
     spec.grain_count = grains;
@@ -395,6 +423,10 @@ pub fn shear(
     cell.stress_tolerance = 0.005;
     let mut test_spec = CyclicSimpleShearSpec::new(cell, csr, period_s, max_cycles);
     test_spec.stop_after_both = stop_after_both;
+    if let Some(f) = fluid {
+        test_spec.drainage = Drainage::Undrained;
+        test_spec.fluid = f;
+    }
     let test = CyclicSimpleShearTest::begin(sys, stats.base_level_m, stats.d50_m, &test_spec)?;
     Ok(test.run_to_end()?)
 }

@@ -167,6 +167,8 @@ mod tests {
                     double_amplitude_strain: 2e-3 * (1.0 + n),
                     vertical_stress_pa: 2000.0 * (1.0 - 0.2 * n),
                     pore_pressure_ratio: 0.2 * n,
+                    pore_pressure_pa: 400.0 * n,
+                    total_vertical_stress_change_pa: 0.0,
                     mean_stress_pa: 1500.0 * (1.0 - 0.2 * n),
                     deviatoric_stress_pa: 600.0,
                 }

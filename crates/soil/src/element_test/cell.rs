@@ -457,31 +457,42 @@ impl ShearCell {
     /// Forces of the current state on the platen and the base, from the stored contact forces
     /// (pairs are listed only where a grain is free, so these are the free grains' forces).
     pub(crate) fn boundary_forces(&mut self) -> BoundaryForces {
-        self.sys.ensure_forces();
-        let p = self.sys.particles();
-        let mut out = BoundaryForces {
-            platen_n: DVec3::ZERO,
-            base_n: DVec3::ZERO,
-        };
-        for i in 0..p.len() {
-            match p.motion[i] {
-                Motion::Prescribed { .. } => out.platen_n += p.force_n[i],
-                Motion::Fixed => out.base_n += p.force_n[i],
-                Motion::Free => {}
-            }
-        }
-        out
+        boundary_forces(&mut self.sys)
     }
 
     /// Sets the platen's horizontal velocity (m/s) along x.
     pub(crate) fn set_platen_velocity(&mut self, vx_m_s: f64) {
-        let v = DVec3::new(vx_m_s, 0.0, 0.0);
-        let p = self.sys.particles_mut();
-        for i in 0..p.len() {
-            if let Motion::Prescribed { velocity_m_s, .. } = &mut p.motion[i] {
-                *velocity_m_s = v;
-                p.velocity_m_s[i] = v;
-            }
+        set_platen_velocity(&mut self.sys, DVec3::new(vx_m_s, 0.0, 0.0));
+    }
+}
+
+/// [`ShearCell::boundary_forces`] of the grains `sys` (a cell's, or those a coupled model
+/// holds): the contact forces on the prescribed (platen) and fixed (base) grains, without the
+/// fluid's loads.
+pub(crate) fn boundary_forces(sys: &mut System) -> BoundaryForces {
+    sys.ensure_forces();
+    let p = sys.particles();
+    let mut out = BoundaryForces {
+        platen_n: DVec3::ZERO,
+        base_n: DVec3::ZERO,
+    };
+    for i in 0..p.len() {
+        match p.motion[i] {
+            Motion::Prescribed { .. } => out.platen_n += p.force_n[i],
+            Motion::Fixed => out.base_n += p.force_n[i],
+            Motion::Free => {}
+        }
+    }
+    out
+}
+
+/// Sets the velocity (m/s) of the platen's (prescribed) grains of `sys`.
+pub(crate) fn set_platen_velocity(sys: &mut System, v: DVec3) {
+    let p = sys.particles_mut();
+    for i in 0..p.len() {
+        if let Motion::Prescribed { velocity_m_s, .. } = &mut p.motion[i] {
+            *velocity_m_s = v;
+            p.velocity_m_s[i] = v;
         }
     }
 }

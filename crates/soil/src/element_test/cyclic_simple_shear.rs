@@ -44,7 +44,10 @@ use quicksand_dem::measure::contact_stress_pa;
 use quicksand_dem::{Motion, System};
 use serde::{Deserialize, Serialize};
 
-use super::cell::{CellSpec, ShearCell};
+use glam::DVec3;
+
+use super::cell::{boundary_forces, set_platen_velocity, CellSpec, ShearCell};
+use super::undrained::{UndrainedFluid, UndrainedNumbers, WetCell};
 use super::liquefaction::{self, CyclicSimpleShearSummary};
 use crate::deposit::settle_ratios;
 use crate::error::{check_ranges, RangeCheck};
@@ -62,6 +65,20 @@ pub enum Drainage {
     /// excess pore pressure; DEM only.
     #[default]
     ConstantVolume,
+    /// The cell saturated with the resolved pore fluid in a closed box, the total vertical
+    /// stress held by a servo and the pore pressure read from the lattice
+    /// ([`super::undrained`]).
+    Undrained,
+}
+
+impl Drainage {
+    /// The name of the mode as the scenario and the summary spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Drainage::ConstantVolume => "constant_volume",
+            Drainage::Undrained => "undrained",
+        }
+    }
 }
 
 /// Everything the test needs besides the cell.
@@ -71,6 +88,9 @@ pub struct CyclicSimpleShearSpec {
     pub cell: CellSpec,
     /// Drainage mode.
     pub drainage: Drainage,
+    /// The pore fluid of [`Drainage::Undrained`] (unused at constant volume).
+    #[serde(default)]
+    pub fluid: UndrainedFluid,
     /// Cyclic stress ratio CSR = tau_cyc / sigma'_v0 (-), in (0, 1).
     pub csr: f64,
     /// Loading period T (s), > 0.
@@ -102,6 +122,7 @@ impl CyclicSimpleShearSpec {
         Self {
             cell,
             drainage: Drainage::ConstantVolume,
+            fluid: UndrainedFluid::default(),
             csr,
             period_s,
             max_cycles,
@@ -171,6 +192,9 @@ impl CyclicSimpleShearSpec {
             ),
         ];
         check_ranges(&checks)?;
+        if self.drainage == Drainage::Undrained {
+            self.fluid.validate()?;
+        }
         if self.samples_per_cycle < 8 || self.samples_per_cycle % 2 != 0 {
             return Err(SoilError::InvalidParameter {
                 name: "samples_per_cycle",
@@ -199,8 +223,16 @@ pub struct ShearSample {
     pub double_amplitude_strain: f64,
     /// Vertical effective stress sigma'_v on the platen (Pa).
     pub vertical_stress_pa: f64,
-    /// r_u = 1 - sigma'_v / sigma'_v0 (-).
+    /// r_u (-): 1 - sigma'_v / sigma'_v0 at constant volume; (1 - a_c) u / sigma'_v0 undrained
+    /// ([`super::undrained`]).
     pub pore_pressure_ratio: f64,
+    /// Excess pore pressure u (Pa): the lattice's mean over the specimen's fluid (undrained),
+    /// sigma'_v0 - sigma'_v (constant volume).
+    pub pore_pressure_pa: f64,
+    /// Total vertical stress on the platen less its value at the start (Pa): sigma'_v +
+    /// (1 - a_c) u - sigma'_v0 undrained (held at 0 by the servo), sigma'_v - sigma'_v0 at
+    /// constant volume.
+    pub total_vertical_stress_change_pa: f64,
     /// Mean effective stress p' of the specimen's contact stress (Pa).
     pub mean_stress_pa: f64,
     /// Deviatoric stress q = sqrt(3 J2) of the specimen's contact stress (Pa).
@@ -233,7 +265,7 @@ pub struct CyclicSimpleShear {
 }
 
 /// The running test, one record interval at a time (for a run loop that reports progress).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct CyclicSimpleShearTest {
     cell: ShearCell,
     spec: CyclicSimpleShearSpec,
@@ -250,6 +282,8 @@ pub struct CyclicSimpleShearTest {
     displacement_m: f64,
     samples: Vec<ShearSample>,
     stop: Option<StopReason>,
+    /// The saturated cell of [`Drainage::Undrained`], which owns the grains while shearing.
+    wet: Option<WetCell>,
 }
 
 impl CyclicSimpleShearTest {
@@ -340,12 +374,41 @@ impl CyclicSimpleShearTest {
             )));
         }
         cell.sys.set_local_damping(spec.local_damping)?;
+        let wet = match spec.drainage {
+            Drainage::ConstantVolume => None,
+            Drainage::Undrained => {
+                let mut dry = cell.clone();
+                dry.sys.set_local_damping(spec.cell.local_damping)?;
+                let s0 = dry.boundary_forces().platen_n.z / area;
+                let v = spec.probe_strain * h / (probe_steps as f64 * dt);
+                set_platen_velocity(&mut dry.sys, DVec3::new(0.0, 0.0, -v));
+                dry.sys.run(probe_steps as usize);
+                set_platen_velocity(&mut dry.sys, DVec3::ZERO);
+                settle(&mut dry)?;
+                let s1 = dry.boundary_forces().platen_n.z / area;
+                let constrained = (s1 - s0) / spec.probe_strain;
+                if !(constrained > 0.0 && constrained.is_finite()) {
+                    return Err(SoilError::InvalidRequest(format!(
+                        "the shear cell's vertical probe gave a constrained modulus of \
+                         {constrained} Pa"
+                    )));
+                }
+                Some(WetCell::saturate(
+                    &cell,
+                    d50_m,
+                    &spec.fluid,
+                    constrained,
+                    spec.period_s,
+                )?)
+            }
+        };
         let sigma_v0_pa = cell.boundary_forces().platen_n.z / area;
         if !(sigma_v0_pa > 0.0) {
             return Err(SoilError::InvalidRequest(format!(
                 "the consolidated specimen carries {sigma_v0_pa} Pa on its platen"
             )));
         }
+        let dt = wet.as_ref().map_or(dt, |w| w.interval_s);
         let steps_per_sample =
             ((spec.period_s / spec.samples_per_cycle as f64 / dt).round() as u64).max(1);
         let steps_per_servo = ((0.2 * servo_time / dt).round() as u64).clamp(1, steps_per_sample);
@@ -363,15 +426,30 @@ impl CyclicSimpleShearTest {
             displacement_m: 0.0,
             samples: Vec::new(),
             stop: None,
+            wet,
         };
-        let first = test.sample();
+        let first = test.sample()?;
         test.samples.push(first);
         Ok(test)
     }
 
-    /// The cell (its grain system for outputs).
+    /// The cell: its geometry and consolidation numbers. Its grain system is the live one at
+    /// constant volume and the state at saturation undrained; [`Self::system`] is the live one.
     pub fn cell(&self) -> &ShearCell {
         &self.cell
+    }
+
+    /// The grains as they are now.
+    pub fn system(&self) -> &System {
+        match &self.wet {
+            Some(w) => w.model.grains(),
+            None => &self.cell.sys,
+        }
+    }
+
+    /// The saturated cell's numbers (Skempton's B, lattice, cost), `None` at constant volume.
+    pub fn undrained_numbers(&self) -> Option<UndrainedNumbers> {
+        self.wet.as_ref().map(|w| w.numbers)
     }
 
     /// sigma'_v0, the platen stress when the shearing began (Pa).
@@ -410,7 +488,7 @@ impl CyclicSimpleShearTest {
         if let (Some(_), Some(&last)) = (self.stop, self.samples.last()) {
             return Ok(last);
         }
-        let dt = self.cell.sys.config().time_step_s;
+        let dt = self.step_s();
         let h = self.cell.height_m();
         let area = self.cell.area_m2();
         let servo_time = self.spec.servo_wave_times * self.wave_time_s;
@@ -418,26 +496,48 @@ impl CyclicSimpleShearTest {
         let mut done = 0;
         while done < self.steps_per_sample {
             let n = self.steps_per_servo.min(self.steps_per_sample - done);
-            let f = self.cell.boundary_forces().platen_n;
+            let (base_z, top_z) = (self.cell.base_z_m, self.cell.platen_z_m);
+            let f = match &mut self.wet {
+                Some(w) => boundary_forces(w.sys_mut()).platen_n,
+                None => self.cell.boundary_forces().platen_n,
+            };
             let tau = -f.x / area;
             let ratio = (f.z / area / self.sigma_v0_pa).max(0.01);
             let t_end = (self.step + n) as f64 * dt;
             let target = self.tau_cyc_pa * (omega * t_end).sin();
             let modulus = self.probe_modulus_pa * ratio.sqrt();
             let v = h * (target - tau) / (modulus * servo_time);
-            if !v.is_finite() {
+            let vz = match &self.wet {
+                Some(w) => {
+                    let s = w.pore_state(base_z, top_z)?;
+                    let total = f.z / area + (1.0 - s.contact_area_ratio) * s.pore_pressure_pa;
+                    -h * (self.sigma_v0_pa - total) / (w.undrained_modulus_pa * servo_time)
+                }
+                None => 0.0,
+            };
+            if !(v.is_finite() && vz.is_finite()) {
                 return Err(SoilError::InvalidRequest(format!(
                     "the shear cell's state is not finite at {} s of shearing",
                     self.step as f64 * dt
                 )));
             }
-            self.cell.set_platen_velocity(v);
-            self.cell.sys.run(n as usize);
+            match &mut self.wet {
+                Some(w) => {
+                    let velocity = DVec3::new(v, 0.0, vz);
+                    set_platen_velocity(w.sys_mut(), velocity);
+                    w.run(n, velocity)?;
+                    self.cell.platen_z_m += vz * n as f64 * dt;
+                }
+                None => {
+                    self.cell.set_platen_velocity(v);
+                    self.cell.sys.run(n as usize);
+                }
+            }
             self.displacement_m += v * n as f64 * dt;
             self.step += n;
             done += n;
         }
-        let s = self.sample();
+        let s = self.sample()?;
         if !(s.shear_stress_pa.is_finite() && s.vertical_stress_pa.is_finite()) {
             return Err(SoilError::InvalidRequest(format!(
                 "the shear cell's stresses are not finite at {} s of shearing",
@@ -490,9 +590,18 @@ impl CyclicSimpleShearTest {
         }
     }
 
+    /// Seconds per step of the test's loop: the DEM step at constant volume, a coupled step
+    /// (two lattice steps) undrained.
+    fn step_s(&self) -> f64 {
+        match &self.wet {
+            Some(w) => w.interval_s,
+            None => self.cell.sys.config().time_step_s,
+        }
+    }
+
     /// The summary of the records so far.
     pub fn summary(&self) -> CyclicSimpleShearSummary {
-        liquefaction::summarise(
+        let mut s = liquefaction::summarise(
             &self.samples,
             &self.spec,
             self.sigma_v0_pa,
@@ -502,14 +611,23 @@ impl CyclicSimpleShearTest {
             self.cell.free_grains,
             self.cell.height_m(),
             self.stop,
-        )
+        );
+        s.drainage = self.spec.drainage.name();
+        s.undrained = self.undrained_numbers();
+        s
     }
 
     /// The current state as a record.
-    fn sample(&mut self) -> ShearSample {
-        let dt = self.cell.sys.config().time_step_s;
+    fn sample(&mut self) -> Result<ShearSample, SoilError> {
+        let dt = self.step_s();
         let area = self.cell.area_m2();
-        let f = self.cell.boundary_forces().platen_n;
+        let (f, pore) = match &mut self.wet {
+            Some(w) => (
+                boundary_forces(w.sys_mut()).platen_n,
+                Some(w.pore_state(self.cell.base_z_m, self.cell.platen_z_m)?),
+            ),
+            None => (self.cell.boundary_forces().platen_n, None),
+        };
         let t = self.step as f64 * dt;
         let cycles = t / self.spec.period_s;
         let gamma = self.displacement_m / self.cell.height_m();
@@ -524,10 +642,25 @@ impl CyclicSimpleShearTest {
             });
         let sigma_v = f.z / area;
         let (p, q) = match self.cell.specimen_slab() {
-            Ok(slab) => invariants(&contact_stress_pa(&self.cell.sys, &slab)),
+            Ok(slab) => invariants(&contact_stress_pa(self.system(), &slab)),
             Err(_) => (f64::NAN, f64::NAN),
         };
-        ShearSample {
+        let (u, ru, total) = match pore {
+            Some(s) => {
+                let carried = (1.0 - s.contact_area_ratio) * s.pore_pressure_pa;
+                (
+                    s.pore_pressure_pa,
+                    carried / self.sigma_v0_pa,
+                    sigma_v + carried - self.sigma_v0_pa,
+                )
+            }
+            None => (
+                self.sigma_v0_pa - sigma_v,
+                1.0 - sigma_v / self.sigma_v0_pa,
+                sigma_v - self.sigma_v0_pa,
+            ),
+        };
+        Ok(ShearSample {
             time_s: t,
             cycles,
             target_shear_stress_pa: self.tau_cyc_pa * (2.0 * std::f64::consts::PI * cycles).sin(),
@@ -535,10 +668,12 @@ impl CyclicSimpleShearTest {
             shear_strain: gamma,
             double_amplitude_strain: hi - lo,
             vertical_stress_pa: sigma_v,
-            pore_pressure_ratio: 1.0 - sigma_v / self.sigma_v0_pa,
+            pore_pressure_ratio: ru,
+            pore_pressure_pa: u,
+            total_vertical_stress_change_pa: total,
             mean_stress_pa: p,
             deviatoric_stress_pa: q,
-        }
+        })
     }
 }
 

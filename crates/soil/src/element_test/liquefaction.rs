@@ -10,6 +10,7 @@
 use serde::Serialize;
 
 use super::cyclic_simple_shear::{CyclicSimpleShearSpec, ShearSample, StopReason};
+use super::undrained::UndrainedNumbers;
 
 /// The summary of a cyclic simple shear test. The first five keys are the ones a sweep reads:
 /// `csr`, `sigma_v0_pa`, `porosity`, `n_cycles_liquefaction_ru`,
@@ -53,6 +54,9 @@ pub struct CyclicSimpleShearSummary {
     pub height_m: f64,
     /// Drainage mode.
     pub drainage: &'static str,
+    /// The saturated cell's numbers (Skempton's B, lattice, cost) of an undrained test, null at
+    /// constant volume.
+    pub undrained: Option<UndrainedNumbers>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -97,7 +101,8 @@ pub(crate) fn summarise(
         probe_shear_modulus_pa,
         free_grains,
         height_m,
-        drainage: "constant_volume",
+        drainage: spec.drainage.name(),
+        undrained: None,
     }
 }
 
@@ -178,6 +183,8 @@ mod tests {
             double_amplitude_strain: da,
             vertical_stress_pa: 1.0 - ru,
             pore_pressure_ratio: ru,
+            pore_pressure_pa: ru,
+            total_vertical_stress_change_pa: 0.0,
             mean_stress_pa: 0.0,
             deviatoric_stress_pa: 0.0,
         }

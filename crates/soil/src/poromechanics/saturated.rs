@@ -93,7 +93,7 @@ impl PoreFluidSpec {
         self.density_kg_m3 * self.kinematic_viscosity_m2_s
     }
 
-    fn validate(&self) -> Result<(), SoilError> {
+    pub(crate) fn validate(&self) -> Result<(), SoilError> {
         let positive = |v: f64| v > 0.0 && v.is_finite();
         let checks: [RangeCheck; 4] = [
             (
@@ -123,6 +123,35 @@ impl PoreFluidSpec {
         ];
         check_ranges(&checks)
     }
+}
+
+/// The lattice of a laterally periodic cell of sides `lx_m` x `ly_m` (m) holding grains of median
+/// diameter `d50_m` (m) in `fluid`: cells along x and y, the unit conversion (spacing
+/// d50 / `cells_per_d50` rounded to a whole number of cells along x, the acoustic time step
+/// dx / (sqrt(3) c_s)) and the BGK/TRT relaxation time tau = 1/2 + 3 nu dt / dx^2.
+pub(crate) fn closed_box_grid(
+    lx_m: f64,
+    ly_m: f64,
+    d50_m: f64,
+    fluid: &PoreFluidSpec,
+) -> Result<(usize, usize, LatticeUnits, f64), SoilError> {
+    fluid.validate()?;
+    let nx = (lx_m / d50_m * fluid.cells_per_d50).round().max(1.0) as usize;
+    let dx = lx_m / nx as f64;
+    let ny = (ly_m / dx).round() as usize;
+    if ((ny as f64) * dx - ly_m).abs() > 1e-9 * ly_m || ny == 0 {
+        return Err(SoilError::InvalidRequest(format!(
+            "the cell's sides {lx_m} m and {ly_m} m do not hold whole numbers of cells of \
+             {dx} m (a square cell does)"
+        )));
+    }
+    let units = LatticeUnits {
+        dx_m: dx,
+        dt_s: dx / (3f64.sqrt() * fluid.sound_speed_m_s),
+        density_kg_m3: fluid.density_kg_m3,
+    };
+    let tau = 0.5 + 3.0 * fluid.kinematic_viscosity_m2_s * units.dt_s / (dx * dx);
+    Ok((nx, ny, units, tau))
 }
 
 /// A saturated specimen: the coupled model and its platen.
@@ -179,16 +208,9 @@ impl SaturatedSpecimen {
         } = cell;
         sys.set_local_damping(local_damping)?;
         let cfg = sys.config();
-        let (lx, ly) = (cfg.length_x_m, cfg.length_y_m);
-        let nx = (lx / d50 * fluid.cells_per_d50).round().max(1.0) as usize;
-        let dx = lx / nx as f64;
-        let ny = (ly / dx).round() as usize;
-        if ((ny as f64) * dx - ly).abs() > 1e-9 * ly || ny == 0 {
-            return Err(SoilError::InvalidRequest(format!(
-                "the cell's sides {lx} m and {ly} m do not hold whole numbers of cells of \
-                 {dx} m (a square cell does)"
-            )));
-        }
+        let (nx, ny, units, tau) =
+            closed_box_grid(cfg.length_x_m, cfg.length_y_m, d50, fluid)?;
+        let dx = units.dx_m;
         let below = (platen_z_m / dx).ceil() as usize;
         let nz = match top {
             PoreFluidTop::Closed => below + 1,
@@ -203,12 +225,6 @@ impl SaturatedSpecimen {
                 below + water_cells
             }
         };
-        let units = LatticeUnits {
-            dx_m: dx,
-            dt_s: dx / (3f64.sqrt() * fluid.sound_speed_m_s),
-            density_kg_m3: fluid.density_kg_m3,
-        };
-        let tau = 0.5 + 3.0 * fluid.kinematic_viscosity_m2_s * units.dt_s / (dx * dx);
         let mut faces = [FaceBoundary::Periodic; 6];
         faces[4] = match base {
             PoreFluidBase::Impervious => FaceBoundary::NoSlip,
