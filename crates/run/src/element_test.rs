@@ -7,10 +7,12 @@
 //! - `element_test.csv`: one row per record, the columns of
 //!   `quicksand_soil::element_test::ShearSample` in SI units (time_s, cycles,
 //!   target_shear_stress_pa, shear_stress_pa, shear_strain, double_amplitude_strain,
-//!   vertical_stress_pa, pore_pressure_ratio, mean_stress_pa, deviatoric_stress_pa);
+//!   vertical_stress_pa, pore_pressure_ratio, pore_pressure_pa,
+//!   total_vertical_stress_change_pa, mean_stress_pa, deviatoric_stress_pa);
 //! - `summary.json`: `quicksand_soil::element_test::CyclicSimpleShearSummary` (the keys `csr`,
 //!   `sigma_v0_pa`, `porosity`, `n_cycles_liquefaction_ru`, `n_cycles_liquefaction_strain`
-//!   with null for a criterion not reached, and the test's other numbers);
+//!   with null for a criterion not reached, and the test's other numbers; `undrained`, null
+//!   at constant volume, holds Skempton's B, K_f / (n M) and the lattice of the resolved fluid);
 //! - `stress_path.png`, `shear_stress_strain.png`, `pore_pressure_ratio.png`.
 //!
 //! The test writes no checkpoints: `--resume` is refused, and a stop signal ends the shearing
@@ -103,6 +105,28 @@ pub fn run_element_test(
         test.probe_modulus_pa(),
         test.wave_time_s()
     );
+    if let Some(u) = test.undrained_numbers() {
+        tracing::info!(
+            "element test: undrained with the resolved fluid: K_f {:.3e} Pa, constrained \
+             modulus {:.3e} Pa, K_f / (n M) {:.1}, Skempton's B {:.3}; lattice {:?} of {:.3e} m, \
+             {:.0} lattice steps per cycle, period / acoustic transit {:.0}",
+            u.fluid_bulk_modulus_pa,
+            u.constrained_modulus_pa,
+            u.stiffness_ratio,
+            u.skempton_b,
+            u.lattice_cells,
+            u.dx_m,
+            u.fluid_steps_per_cycle,
+            u.period_over_transit
+        );
+        if u.skempton_b < quicksand_soil::element_test::MIN_SKEMPTON_B {
+            tracing::warn!(
+                "element test: Skempton's B {:.3} is below 0.95; raise \
+                 element_test.fluid_sound_speed_m_s",
+                u.skempton_b
+            );
+        }
+    }
     let total = (spec.max_cycles * spec.samples_per_cycle as f64).ceil() as u64;
     let mut done = 0u64;
     let mut stopped = false;
@@ -142,13 +166,13 @@ fn write_outputs(
 ) -> Result<Vec<PathBuf>, RunError> {
     let mut csv = String::from(
         "time_s,cycles,target_shear_stress_pa,shear_stress_pa,shear_strain,\
-         double_amplitude_strain,vertical_stress_pa,pore_pressure_ratio,mean_stress_pa,\
-         deviatoric_stress_pa\n",
+         double_amplitude_strain,vertical_stress_pa,pore_pressure_ratio,pore_pressure_pa,\
+         total_vertical_stress_change_pa,mean_stress_pa,deviatoric_stress_pa\n",
     );
     for s in samples {
         let _ = writeln!(
             csv,
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
             s.time_s,
             s.cycles,
             s.target_shear_stress_pa,
@@ -157,6 +181,8 @@ fn write_outputs(
             s.double_amplitude_strain,
             s.vertical_stress_pa,
             s.pore_pressure_ratio,
+            s.pore_pressure_pa,
+            s.total_vertical_stress_change_pa,
             s.mean_stress_pa,
             s.deviatoric_stress_pa
         );

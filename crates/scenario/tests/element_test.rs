@@ -1,5 +1,5 @@
 //! `quicksand check` of element-test scenarios: the example is runnable and assembles into the
-//! soil crate's spec; the undrained mode, out-of-range values, foreign sections and unknown
+//! soil crate's spec; the undrained mode reports Skempton's B; out-of-range values, foreign sections and unknown
 //! keys are refused with located messages.
 
 use quicksand_scenario::check::check_text;
@@ -60,15 +60,55 @@ fn the_example_has_an_element_test_cost_bounded_by_its_cycles() {
     );
 }
 
+/// The undrained mode assembles with its fluid and `check` reports Skempton's B: above 0.95 at
+/// the default sound speed, a warning below it, and a problem where the lattice would not
+/// resolve the smallest grain.
 #[test]
-fn the_undrained_mode_is_refused_as_not_built() {
+fn the_undrained_mode_reports_skempton_b_and_refuses_an_unresolved_grain() {
     let text = EXAMPLE.replace(
         "drainage = \"constant_volume\"",
-        "drainage = \"undrained_fluid\"",
+        "drainage = \"undrained\"",
     );
-    let p = problems(&text);
-    assert_eq!(p.len(), 1, "{p:?}");
-    assert!(p[0].contains("element_test.drainage") && p[0].contains("not built yet"));
+    let r = check_text(&text, "t.toml", ThroughputChoice::Skip);
+    assert!(r.runnable(), "{:?}", r.problems);
+    let spec = r
+        .element_test
+        .as_ref()
+        .unwrap()
+        .cyclic_simple_shear_spec("t.toml")
+        .unwrap();
+    assert_eq!(
+        spec.drainage,
+        quicksand_soil::element_test::Drainage::Undrained
+    );
+    let b = |r: &quicksand_scenario::check::CheckReport| {
+        r.quantities
+            .iter()
+            .find(|q| q.name.contains("Skempton's B"))
+            .and_then(|q| q.si)
+            .expect("B among the quantities")
+    };
+    let stiff = b(&r);
+    assert!(stiff >= 0.95 && stiff < 1.0, "{stiff}");
+    assert!(r.warnings.iter().all(|w| !w.to_string().contains("Skempton")));
+    let soft = text.replace(
+        "[grains]",
+        "fluid_sound_speed_m_s = 30.0\n\n[grains]",
+    );
+    let r = check_text(&soft, "t.toml", ThroughputChoice::Skip);
+    assert!(r.runnable(), "{:?}", r.problems);
+    assert!(b(&r) < stiff);
+    assert!(
+        r.warnings.iter().any(|w| w.to_string().contains("Skempton")),
+        "{:?}",
+        r.warnings
+    );
+    let coarse = text.replace("[grains]", "fluid_cells_per_d50 = 3.0\n\n[grains]");
+    let p = problems(&coarse);
+    assert!(
+        p.iter().any(|m| m.contains("fluid_cells_per_d50")),
+        "{p:?}"
+    );
 }
 
 #[test]

@@ -105,6 +105,256 @@ pub fn cases() -> Vec<Case> {
             run: css_csr_curve,
             long: true,
         },
+        Case {
+            name: "css_undrained_b",
+            description: "the default deposit's 400-grain shear cell saturated in the closed \
+                          lattice box of the undrained test: Skempton's B measured by a platen \
+                          step >= 0.95 and against 1 / (1 + n M / K_f)",
+            run: css_undrained_b,
+            long: false,
+        },
+        Case {
+            name: "css_undrained",
+            description: "undrained cyclic simple shear with the resolved pore fluid (closed \
+                          lattice box, total vertical stress held), default deposit at CSR \
+                          0.3: Skempton's B >= 0.95, r_u from the lattice -> 0.95, finite N_L, \
+                          total vertical stress held",
+            run: css_undrained,
+            long: true,
+        },
+        Case {
+            name: "css_undrained_vs_constant_volume",
+            description: "N_L of the undrained test with the resolved pore fluid against the \
+                          constant-volume test on the same specimens (default deposit, CSR \
+                          0.2, three seeds): mean N_L within 20 %",
+            run: css_undrained_vs_constant_volume,
+            long: true,
+        },
+    ]
+}
+
+/// CSR of `css_undrained` (-): the default deposit liquefies at constant volume in about a
+/// third of a cycle, so that the lattice runs some 10^4 steps.
+pub const UNDRAINED_QUICK_CSR: f64 = 0.3;
+/// Loading period of `css_undrained` (s): 50 servo time constants of one shear-wave transit
+/// time each (about 0.85 ms for the 400-grain specimen) is 0.043 s.
+pub const UNDRAINED_QUICK_PERIOD_S: f64 = 0.05;
+/// Cycle budget of `css_undrained`.
+const UNDRAINED_QUICK_MAX_CYCLES: f64 = 3.0;
+/// CSR of `css_undrained_vs_constant_volume`: N_L of about a cycle at constant volume.
+const COMPARISON_CSR: f64 = 0.2;
+/// Seeds of `css_undrained_vs_constant_volume`.
+const COMPARISON_SEEDS: [u64; 3] = [1, 2, 3];
+/// Cycle budget of `css_undrained_vs_constant_volume`.
+const COMPARISON_MAX_CYCLES: f64 = 6.0;
+
+/// The quick case of the saturated box: the undrained test's preparation (consolidation, the
+/// probes, saturation and the platen step that measures B) on the default deposit, sheared for
+/// two records only.
+pub fn css_undrained_b() -> Vec<CaseResult> {
+    let case = "css_undrained_b";
+    let r = match shear_in(
+        400,
+        None,
+        None,
+        QUICK_CSR,
+        QUICK_PERIOD_S,
+        0.02,
+        1,
+        false,
+        &|s| {
+            s.drainage = Drainage::Undrained;
+            s.fluid = UndrainedFluid::default();
+        },
+    ) {
+        Ok(r) => r,
+        Err(e) => return vec![failed(case, &e.to_string())],
+    };
+    let Some(u) = r.summary.undrained else {
+        return vec![failed(case, "the summary has no undrained numbers")];
+    };
+    vec![
+        CaseResult::new(
+            case,
+            &format!(
+                "Skempton's B measured by a platen step of 1e-4 in the closed box, at least \
+                 0.95 (du {:.1} Pa, dsigma'_c {:.1} Pa; K_f {:.3e} Pa, lattice {:?}, {:.0} \
+                 lattice steps per cycle)",
+                u.measured_pore_pressure_change_pa,
+                u.measured_effective_stress_change_pa,
+                u.fluid_bulk_modulus_pa,
+                u.lattice_cells,
+                u.fluid_steps_per_cycle
+            ),
+            u.measured_skempton_b,
+            1.0,
+            0.05,
+        ),
+        CaseResult::new(
+            case,
+            &format!(
+                "measured B against 1 / (1 + n M / K_f) (n {:.3}, M of the dry vertical probe \
+                 {:.3e} Pa), within 2 % (the skempton_b case's agreement is 0.4 %)",
+                u.porosity, u.constrained_modulus_pa
+            ),
+            u.measured_skempton_b,
+            u.skempton_b,
+            0.02,
+        ),
+    ]
+}
+
+/// The quick undrained case: the default deposit's 400 grains, the fluid of
+/// [`UndrainedFluid::default`] (c_s 70 m/s, 5 cells per d50), the servo at one wave transit
+/// time.
+pub fn css_undrained() -> Vec<CaseResult> {
+    let case = "css_undrained";
+    let r = match shear_in(
+        400,
+        None,
+        None,
+        UNDRAINED_QUICK_CSR,
+        UNDRAINED_QUICK_PERIOD_S,
+        UNDRAINED_QUICK_MAX_CYCLES,
+        1,
+        false,
+        &|s| {
+            s.drainage = Drainage::Undrained;
+            s.fluid = UndrainedFluid::default();
+            s.servo_wave_times = 1.0;
+        },
+    ) {
+        Ok(r) => r,
+        Err(e) => return vec![failed(case, &e.to_string())],
+    };
+    let s = &r.summary;
+    let Some(u) = s.undrained else {
+        return vec![failed(case, "the summary has no undrained numbers")];
+    };
+    let n_l = s.n_cycles_liquefaction_ru.unwrap_or(f64::INFINITY);
+    let held = r
+        .samples
+        .iter()
+        .filter(|x| x.cycles <= n_l)
+        .map(|x| x.total_vertical_stress_change_pa.abs())
+        .fold(0.0f64, f64::max)
+        / s.sigma_v0_pa;
+    vec![
+        CaseResult::new(
+            case,
+            &format!(
+                "Skempton's B = 1 / (1 + n M / K_f) of the saturated cell, at least 0.95 (K_f \
+                 {:.3e} Pa, n {:.3}, M of the vertical probe {:.3e} Pa; lattice {:?}, {:.0} \
+                 lattice steps per cycle, period / acoustic transit {:.0})",
+                u.fluid_bulk_modulus_pa,
+                u.porosity,
+                u.constrained_modulus_pa,
+                u.lattice_cells,
+                u.fluid_steps_per_cycle,
+                u.period_over_transit
+            ),
+            u.skempton_b,
+            1.0,
+            0.05,
+        ),
+        CaseResult::new(
+            case,
+            &format!(
+                "largest r_u = (1 - a_c) u / sigma'_v0 from the lattice (n {:.3}, {} grains; \
+                 stop: {:?})",
+                s.porosity, s.free_grains, s.stop_reason
+            ),
+            s.max_pore_pressure_ratio,
+            1.0,
+            0.05,
+        ),
+        CaseResult::new(
+            case,
+            &format!(
+                "N_L by r_u >= 0.95 (cycles) in [0, {UNDRAINED_QUICK_MAX_CYCLES}] (N_L by \
+                 strain {:?})",
+                s.n_cycles_liquefaction_strain
+            ),
+            s.n_cycles_liquefaction_ru.unwrap_or(f64::NAN),
+            0.5 * UNDRAINED_QUICK_MAX_CYCLES,
+            1.0,
+        ),
+        CaseResult::with_error(
+            case,
+            "largest change of the total vertical stress sigma'_v + (1 - a_c) u up to N_L over \
+             sigma'_v0, at most 0.05 (the servo's lag)",
+            held,
+            0.0,
+            held,
+            0.05,
+        ),
+    ]
+}
+
+/// The comparison: both drainage modes on the same deposits at one CSR.
+pub fn css_undrained_vs_constant_volume() -> Vec<CaseResult> {
+    let case = "css_undrained_vs_constant_volume";
+    let (mut cv, mut ud, mut bs) = (Vec::new(), Vec::new(), Vec::new());
+    for &seed in &COMPARISON_SEEDS {
+        for undrained in [false, true] {
+            let r = match shear_in(
+                400,
+                None,
+                None,
+                COMPARISON_CSR,
+                QUICK_PERIOD_S,
+                COMPARISON_MAX_CYCLES,
+                seed,
+                false,
+                &|s| {
+                    if undrained {
+                        s.drainage = Drainage::Undrained;
+                        s.fluid = UndrainedFluid::default();
+                    }
+                },
+            ) {
+                Ok(r) => r,
+                Err(e) => return vec![failed(case, &format!("seed {seed}: {e}"))],
+            };
+            let Some(n_l) = r.summary.n_cycles_liquefaction_ru else {
+                return vec![failed(
+                    case,
+                    &format!(
+                        "seed {seed} ({}): r_u did not reach 0.95 in {} cycles (largest {:.3})",
+                        r.summary.drainage, r.summary.cycles_run, r.summary.max_pore_pressure_ratio
+                    ),
+                )];
+            };
+            if let Some(u) = r.summary.undrained {
+                bs.push(u.skempton_b);
+                ud.push(n_l);
+            } else {
+                cv.push(n_l);
+            }
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (m_cv, m_ud) = (mean(&cv), mean(&ud));
+    let b_min = bs.iter().copied().fold(f64::INFINITY, f64::min);
+    vec![
+        CaseResult::new(
+            case,
+            "smallest Skempton's B of the undrained tests, at least 0.95",
+            b_min,
+            1.0,
+            0.05,
+        ),
+        CaseResult::new(
+            case,
+            &format!(
+                "mean N_L undrained (resolved fluid) over mean N_L at constant volume, CSR \
+                 {COMPARISON_CSR} (undrained {ud:.2?}, constant volume {cv:.2?}, seeds \
+                 {COMPARISON_SEEDS:?}; means {m_ud:.3} and {m_cv:.3})"
+            ),
+            m_ud / m_cv,
+            1.0,
+            0.2,
+        ),
     ]
 }
 
@@ -377,12 +627,12 @@ pub fn shear(
         max_cycles,
         seed,
         stop_after_both,
-        None,
+        &|_| {},
     )
 }
 
-/// [`shear`] at constant volume (`fluid` `None`) or undrained with the resolved pore fluid
-/// `fluid`.
+/// [`shear`] with the test's spec changed by `adjust` before the test begins (e.g. to
+/// [`Drainage::Undrained`] and its fluid).
 #[allow(clippy::too_many_arguments)]
 pub fn shear_in(
     grains: usize,
@@ -393,7 +643,7 @@ pub fn shear_in(
     max_cycles: f64,
     seed: u64,
     stop_after_both: bool,
-    fluid: Option<UndrainedFluid>,
+    adjust: &dyn Fn(&mut CyclicSimpleShearSpec),
 ) -> Result<CyclicSimpleShear, Box<dyn std::error::Error>> {
     let scenario = Scenario::parse(DEFAULT_SCENARIO, "default.toml")?;
     let mut spec = scenario.deposit_spec("default.toml")?;
@@ -423,10 +673,7 @@ pub fn shear_in(
     cell.stress_tolerance = 0.005;
     let mut test_spec = CyclicSimpleShearSpec::new(cell, csr, period_s, max_cycles);
     test_spec.stop_after_both = stop_after_both;
-    if let Some(f) = fluid {
-        test_spec.drainage = Drainage::Undrained;
-        test_spec.fluid = f;
-    }
+    adjust(&mut test_spec);
     let test = CyclicSimpleShearTest::begin(sys, stats.base_level_m, stats.d50_m, &test_spec)?;
     Ok(test.run_to_end()?)
 }

@@ -4,7 +4,7 @@
 
 use quicksand_dem::{ContactLaw, Material};
 use quicksand_soil::deposit::DepositSpec;
-use quicksand_soil::element_test::{CellSpec, CyclicSimpleShearSpec};
+use quicksand_soil::element_test::{CellSpec, CyclicSimpleShearSpec, Drainage, UndrainedFluid};
 
 use super::soil::deposit_spec;
 use crate::sections::element_test::{ElementTestScenario, ElementTestSection};
@@ -68,6 +68,25 @@ impl ElementTestScenario {
         s.samples_per_cycle = t.samples_per_cycle;
         s.servo_wave_times = t.servo_wave_times;
         s.local_damping = t.local_damping;
+        s.drainage = match t.drainage.as_str() {
+            "constant_volume" => Drainage::ConstantVolume,
+            "undrained" => Drainage::Undrained,
+            other => {
+                return Err(ScenarioError::Scenario {
+                    path: origin.to_string(),
+                    message: format!(
+                        "element_test.drainage = \"{other}\": use \"constant_volume\" or \
+                         \"undrained\""
+                    ),
+                })
+            }
+        };
+        s.fluid = UndrainedFluid {
+            density_kg_m3: t.fluid_density_kg_m3,
+            kinematic_viscosity_m2_s: t.fluid_kinematic_viscosity_m2_s,
+            sound_speed_m_s: t.fluid_sound_speed_m_s,
+            cells_per_d50: t.fluid_cells_per_d50,
+        };
         s.validate()
             .map_err(ScenarioError::model(origin, "element_test: "))?;
         Ok(s)

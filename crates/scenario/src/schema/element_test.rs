@@ -22,12 +22,15 @@ pub(super) fn element_test() -> Field {
                 fields: vec![
                     field(
                         "drainage",
-                        Kind::Choice(&["constant_volume", "undrained_fluid"]),
+                        Kind::Choice(&["constant_volume", "undrained"]),
                         "",
                         Presence::Default("\"constant_volume\""),
                         "\"constant_volume\": the height is held and the vertical stress change \
                          read as the excess pore pressure (Dyvik et al. 1987), DEM only; \
-                         \"undrained_fluid\" (the resolved pore fluid) is not built yet",
+                         \"undrained\": the cell saturated with the resolved pore fluid in a \
+                         closed lattice box whose lid follows the platen, the total vertical \
+                         stress held by a servo and r_u = (1 - a_c) u / sigma'_v0 read from the \
+                         lattice (docs/soil.md, \"The undrained test with the resolved fluid\")",
                     ),
                     field(
                         "cell_length_m",
@@ -133,6 +136,38 @@ pub(super) fn element_test() -> Field {
                         "-",
                         Presence::Default("0.1"),
                         "Cundall local damping while shearing, below 1",
+                    ),
+                    number(
+                        "fluid_sound_speed_m_s",
+                        Range::Positive,
+                        "m/s",
+                        Presence::Default("80"),
+                        "undrained: lattice sound speed c_s; K_f = rho_f c_s^2 sets Skempton's \
+                         B = 1 / (1 + n M / K_f) (check estimates it; at least 0.95 wanted) and \
+                         the lattice time step dx / (sqrt(3) c_s)",
+                    ),
+                    number(
+                        "fluid_kinematic_viscosity_m2_s",
+                        Range::Positive,
+                        "m^2/s",
+                        Presence::Default("1.44e-3"),
+                        "undrained: the pore fluid's kinematic viscosity (the default column's \
+                         scaled fluid)",
+                    ),
+                    number(
+                        "fluid_density_kg_m3",
+                        Range::Positive,
+                        "kg/m^3",
+                        Presence::Default("1000"),
+                        "undrained: the pore fluid's density",
+                    ),
+                    number(
+                        "fluid_cells_per_d50",
+                        Range::Positive,
+                        "-",
+                        Presence::Default("5"),
+                        "undrained: lattice cells per median grain diameter, in [3, 20]; the \
+                         smallest grain needs a radius of at least two cells",
                     ),
                 ],
             }],

@@ -34,8 +34,8 @@ pub enum ElementTestSection {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CyclicSimpleShearSection {
-    /// `"constant_volume"` (Dyvik et al. 1987, DEM only) or `"undrained_fluid"` (the resolved
-    /// pore fluid; not built yet, refused by `check`). Default `"constant_volume"`.
+    /// `"constant_volume"` (Dyvik et al. 1987, DEM only) or `"undrained"` (the resolved pore
+    /// fluid in a closed box, the total vertical stress held). Default `"constant_volume"`.
     #[serde(default = "default_drainage")]
     pub drainage: String,
     /// Lateral size of the periodic cell [L_x, L_y] (m), each > 0.
@@ -77,6 +77,18 @@ pub struct CyclicSimpleShearSection {
     /// Cundall local damping while shearing (-), in [0, 1). Default 0.1.
     #[serde(default = "default_damping")]
     pub local_damping: f64,
+    /// Undrained: the lattice sound speed c_s (m/s), > 0; K_f = rho_f c_s^2. Default 80.
+    #[serde(default = "default_sound_speed")]
+    pub fluid_sound_speed_m_s: f64,
+    /// Undrained: the fluid's kinematic viscosity (m^2/s), > 0. Default 1.44e-3.
+    #[serde(default = "default_viscosity")]
+    pub fluid_kinematic_viscosity_m2_s: f64,
+    /// Undrained: the fluid's density (kg/m^3), > 0. Default 1,000.
+    #[serde(default = "default_fluid_density")]
+    pub fluid_density_kg_m3: f64,
+    /// Undrained: lattice cells per median grain diameter (-), in [3, 20]. Default 5.
+    #[serde(default = "default_cells_per_d50")]
+    pub fluid_cells_per_d50: f64,
 }
 
 fn default_drainage() -> String {
@@ -105,6 +117,18 @@ fn default_servo() -> f64 {
 }
 fn default_damping() -> f64 {
     0.1
+}
+fn default_sound_speed() -> f64 {
+    quicksand_soil::element_test::UndrainedFluid::default().sound_speed_m_s
+}
+fn default_viscosity() -> f64 {
+    quicksand_soil::element_test::UndrainedFluid::default().kinematic_viscosity_m2_s
+}
+fn default_fluid_density() -> f64 {
+    quicksand_soil::element_test::UndrainedFluid::default().density_kg_m3
+}
+fn default_cells_per_d50() -> f64 {
+    quicksand_soil::element_test::UndrainedFluid::default().cells_per_d50
 }
 
 impl ElementTestScenario {

@@ -393,13 +393,23 @@ impl CyclicSimpleShearTest {
                          {constrained} Pa"
                     )));
                 }
-                Some(WetCell::saturate(
-                    &cell,
-                    d50_m,
-                    &spec.fluid,
-                    constrained,
-                    spec.period_s,
-                )?)
+                let mut wet =
+                    WetCell::saturate(&cell, d50_m, &spec.fluid, constrained, spec.period_s)?;
+                let servo_steps =
+                    ((spec.servo_wave_times * wave_time_s / wet.interval_s).round() as u64).max(1);
+                let (b, du, ds) = wet.measure_b(
+                    h,
+                    area,
+                    cell.base_z_m,
+                    cell.platen_z_m,
+                    spec.probe_strain,
+                    servo_steps,
+                    2 * servo_steps,
+                )?;
+                wet.numbers.measured_skempton_b = b;
+                wet.numbers.measured_pore_pressure_change_pa = du;
+                wet.numbers.measured_effective_stress_change_pa = ds;
+                Some(wet)
             }
         };
         let sigma_v0_pa = cell.boundary_forces().platen_n.z / area;

@@ -41,8 +41,10 @@
 //! **Skempton's B.** B = 1 / (1 + n M / K_f) for one-dimensional loading with incompressible
 //! grains (Wang 2000, Eq. 3.26), K_f = rho_f c_s^2 the lattice fluid's bulk modulus, M the
 //! constrained modulus of a vertical probe on the dry specimen ([`UndrainedNumbers`]). The
-//! issue asks for B >= 0.95, n M / K_f <= 0.053: on the default sand at 2 kPa
-//! (n M about 0.2 MPa) a sound speed of about 70 m/s.
+//! issue asks for B >= 0.95, n M / K_f <= 0.053: on the default sand at 2 kPa (n M about
+//! 0.25 MPa) a sound speed of at least 70 m/s; the default is 80 m/s (B 0.963). The test also
+//! measures B in the box by a platen step before shearing
+//! ([`UndrainedNumbers::measured_skempton_b`]).
 
 use glam::DVec3;
 use quicksand_dem::System;
@@ -68,8 +70,9 @@ pub struct UndrainedFluid {
     /// Kinematic viscosity nu (m^2/s), > 0. Default 1.44e-3, the default column's scaled
     /// fluid.
     pub kinematic_viscosity_m2_s: f64,
-    /// Lattice sound speed c_s (m/s), > 0: K_f = rho_f c_s^2. Default 70 (K_f = 4.9 MPa, B
-    /// about 0.96 on the default sand at 2 kPa).
+    /// Lattice sound speed c_s (m/s), > 0: K_f = rho_f c_s^2. Default 80 (K_f = 6.4 MPa: B
+    /// 1 / (1 + n M / K_f) = 0.963 on the default sand at 2 kPa, with n M about 0.25 MPa; 70 m/s
+    /// gives 0.952 predicted and 0.946 measured in the box).
     pub sound_speed_m_s: f64,
     /// Lattice cells per median diameter (-), in [3, 20]. Default 5: the coupling needs a grain radius of at least two cells, 4.5 cells for the default sand's 0.9 mm grains.
     pub cells_per_d50: f64,
@@ -80,7 +83,7 @@ impl Default for UndrainedFluid {
         Self {
             density_kg_m3: 1000.0,
             kinematic_viscosity_m2_s: 1.44e-3,
-            sound_speed_m_s: 70.0,
+            sound_speed_m_s: 80.0,
             cells_per_d50: 5.0,
         }
     }
@@ -121,6 +124,13 @@ pub struct UndrainedNumbers {
     pub stiffness_ratio: f64,
     /// Skempton's B = 1 / (1 + n M / K_f) (-).
     pub skempton_b: f64,
+    /// Skempton's B measured in the saturated box by a platen step of the probe strain
+    /// (-): d((1 - a_c) u) over the change of the total vertical stress.
+    pub measured_skempton_b: f64,
+    /// The pore pressure change of that step, d((1 - a_c) u) (Pa).
+    pub measured_pore_pressure_change_pa: f64,
+    /// The contact stress change of that step, d sigma'_c (Pa).
+    pub measured_effective_stress_change_pa: f64,
     /// Lattice cells (nx, ny, nz).
     pub lattice_cells: [usize; 3],
     /// Lattice spacing (m).
@@ -227,6 +237,9 @@ impl WetCell {
                 porosity: n,
                 stiffness_ratio: ratio,
                 skempton_b: 1.0 / (1.0 + 1.0 / ratio),
+                measured_skempton_b: f64::NAN,
+                measured_pore_pressure_change_pa: f64::NAN,
+                measured_effective_stress_change_pa: f64::NAN,
                 lattice_cells: [nx, ny, nz],
                 dx_m: dx,
                 fluid_time_step_s: units.dt_s,
@@ -260,6 +273,56 @@ impl WetCell {
             pore_pressure_pa: u,
             contact_area_ratio: a_c,
         })
+    }
+
+    /// Skempton's B measured in the box: the platen (its grains and the lid) pushed down by
+    /// `strain` of the height `h_m` over `ramp_steps` coupled steps and held for `hold_steps`,
+    /// then brought back and held again; B = d((1 - a_c) u) / (d sigma'_c + d((1 - a_c) u))
+    /// from the means over the second half of the first hold against the state before. The
+    /// slab `base_z_m`..`top_z_m` is the specimen; `area_m2` the plan area.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn measure_b(
+        &mut self,
+        h_m: f64,
+        area_m2: f64,
+        base_z_m: f64,
+        top_z_m: f64,
+        strain: f64,
+        ramp_steps: u64,
+        hold_steps: u64,
+    ) -> Result<(f64, f64, f64), SoilError> {
+        let state = |w: &mut Self| -> Result<(f64, f64), SoilError> {
+            let s = w.pore_state(base_z_m, top_z_m)?;
+            let f = super::cell::boundary_forces(w.sys_mut()).platen_n;
+            Ok((
+                f.z / area_m2,
+                (1.0 - s.contact_area_ratio) * s.pore_pressure_pa,
+            ))
+        };
+        let (s0, u0) = state(self)?;
+        let v = strain * h_m / (ramp_steps.max(1) as f64 * self.interval_s);
+        let mut means = (0.0, 0.0, 0usize);
+        for (sign, record) in [(-1.0, true), (1.0, false)] {
+            let velocity = DVec3::new(0.0, 0.0, sign * v);
+            super::cell::set_platen_velocity(self.sys_mut(), velocity);
+            self.run(ramp_steps.max(1), velocity)?;
+            super::cell::set_platen_velocity(self.sys_mut(), DVec3::ZERO);
+            let chunk = (hold_steps / 20).max(1);
+            let mut done = 0;
+            while done < hold_steps {
+                self.run(chunk, DVec3::ZERO)?;
+                done += chunk;
+                if record && 2 * done > hold_steps {
+                    let (s, u) = state(self)?;
+                    means.0 += s;
+                    means.1 += u;
+                    means.2 += 1;
+                }
+            }
+        }
+        let k = means.2.max(1) as f64;
+        let (ds, du) = (means.0 / k - s0, means.1 / k - u0);
+        Ok((du / (du + ds), du, ds))
     }
 
     /// Runs `steps` coupled steps with the lid at `velocity_m_s`.
