@@ -65,10 +65,7 @@ fn the_example_has_an_element_test_cost_bounded_by_its_cycles() {
 /// resolve the smallest grain.
 #[test]
 fn the_undrained_mode_reports_skempton_b_and_refuses_an_unresolved_grain() {
-    let text = EXAMPLE.replace(
-        "drainage = \"constant_volume\"",
-        "drainage = \"undrained\"",
-    );
+    let text = EXAMPLE.replace("drainage = \"constant_volume\"", "drainage = \"undrained\"");
     let r = check_text(&text, "t.toml", ThroughputChoice::Skip);
     assert!(r.runnable(), "{:?}", r.problems);
     let spec = r
@@ -90,25 +87,24 @@ fn the_undrained_mode_reports_skempton_b_and_refuses_an_unresolved_grain() {
     };
     let stiff = b(&r);
     assert!(stiff >= 0.95 && stiff < 1.0, "{stiff}");
-    assert!(r.warnings.iter().all(|w| !w.to_string().contains("Skempton")));
-    let soft = text.replace(
-        "[grains]",
-        "fluid_sound_speed_m_s = 30.0\n\n[grains]",
-    );
+    assert!(r
+        .warnings
+        .iter()
+        .all(|w| !w.to_string().contains("Skempton")));
+    let soft = text.replace("[grains]", "fluid_sound_speed_m_s = 30.0\n\n[grains]");
     let r = check_text(&soft, "t.toml", ThroughputChoice::Skip);
     assert!(r.runnable(), "{:?}", r.problems);
     assert!(b(&r) < stiff);
     assert!(
-        r.warnings.iter().any(|w| w.to_string().contains("Skempton")),
+        r.warnings
+            .iter()
+            .any(|w| w.to_string().contains("Skempton")),
         "{:?}",
         r.warnings
     );
     let coarse = text.replace("[grains]", "fluid_cells_per_d50 = 3.0\n\n[grains]");
     let p = problems(&coarse);
-    assert!(
-        p.iter().any(|m| m.contains("fluid_cells_per_d50")),
-        "{p:?}"
-    );
+    assert!(p.iter().any(|m| m.contains("fluid_cells_per_d50")), "{p:?}");
 }
 
 #[test]

@@ -208,10 +208,15 @@ fn undrained_quantities(
         s.sort_by(f64::total_cmp);
         s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
     };
-    let volume: f64 = d.iter().map(|d| std::f64::consts::PI / 6.0 * d.powi(3)).sum();
+    let volume: f64 = d
+        .iter()
+        .map(|d| std::f64::consts::PI / 6.0 * d.powi(3))
+        .sum();
     let area = t.cell_length_m[0] * t.cell_length_m[1];
     let height = volume / (1.0 - UNDRAINED_CHECK_POROSITY) / area;
-    let nx = (t.cell_length_m[0] / d50 * t.fluid_cells_per_d50).round().max(1.0);
+    let nx = (t.cell_length_m[0] / d50 * t.fluid_cells_per_d50)
+        .round()
+        .max(1.0);
     let dx = t.cell_length_m[0] / nx;
     let ny = (t.cell_length_m[1] / dx).round();
     let nz = (height / dx).ceil() + 1.0;
@@ -237,17 +242,33 @@ fn undrained_quantities(
         lattice_unit: "",
     };
     report.quantities.extend([
-        q("undrained: fluid bulk modulus K_f = rho_f c_s^2", Some(k_f), "Pa"),
+        q(
+            "undrained: fluid bulk modulus K_f = rho_f c_s^2",
+            Some(k_f),
+            "Pa",
+        ),
         q(
             "undrained: constrained modulus M, estimate (Walton smooth limit)",
             modulus,
             "Pa",
         ),
         q("undrained: K_f / (n M), estimate", ratio, "-"),
-        q("undrained: Skempton's B = 1 / (1 + n M / K_f), estimate", b, "-"),
+        q(
+            "undrained: Skempton's B = 1 / (1 + n M / K_f), estimate",
+            b,
+            "-",
+        ),
         q("undrained: lattice spacing", Some(dx), "m"),
-        q("undrained: lattice cells, estimate", Some(nx * ny * nz), "-"),
-        q("undrained: lattice time step dx / (sqrt(3) c_s)", Some(dt), "s"),
+        q(
+            "undrained: lattice cells, estimate",
+            Some(nx * ny * nz),
+            "-",
+        ),
+        q(
+            "undrained: lattice time step dx / (sqrt(3) c_s)",
+            Some(dt),
+            "s",
+        ),
         q(
             "undrained: lattice steps per loading cycle",
             Some((t.period_s / dt).round()),

@@ -47,8 +47,8 @@ use serde::{Deserialize, Serialize};
 use glam::DVec3;
 
 use super::cell::{boundary_forces, set_platen_velocity, CellSpec, ShearCell};
-use super::undrained::{UndrainedFluid, UndrainedNumbers, WetCell};
 use super::liquefaction::{self, CyclicSimpleShearSummary};
+use super::undrained::{UndrainedFluid, UndrainedNumbers, WetCell};
 use crate::deposit::settle_ratios;
 use crate::error::{check_ranges, RangeCheck};
 use crate::SoilError;

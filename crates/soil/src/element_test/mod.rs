@@ -20,7 +20,7 @@ pub use cyclic_simple_shear::{
     cyclic_simple_shear, invariants, CyclicSimpleShear, CyclicSimpleShearSpec,
     CyclicSimpleShearTest, Drainage, ShearSample, StopReason,
 };
-pub use undrained::{UndrainedFluid, UndrainedNumbers, MIN_SKEMPTON_B};
 pub use liquefaction::{
     first_crossing, half_cycle_pore_pressure, seed_pore_pressure_ratio, CyclicSimpleShearSummary,
 };
+pub use undrained::{UndrainedFluid, UndrainedNumbers, MIN_SKEMPTON_B};

@@ -265,10 +265,11 @@ impl WetCell {
         let layers = Layers::new(base_z_m, top_z_m, top_z_m - base_z_m)?;
         let grid = self.model.coupling().grid();
         let (u, _) = layer_pore_pressure_pa(self.model.lattice(), grid, &layers)[0];
-        let a_c = layer_contact_area_ratio(self.model.lattice(), grid, self.model.grains(), &layers)
-            .first()
-            .copied()
-            .unwrap_or(0.0);
+        let a_c =
+            layer_contact_area_ratio(self.model.lattice(), grid, self.model.grains(), &layers)
+                .first()
+                .copied()
+                .unwrap_or(0.0);
         Ok(PoreState {
             pore_pressure_pa: u,
             contact_area_ratio: a_c,

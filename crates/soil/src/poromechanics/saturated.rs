@@ -208,8 +208,7 @@ impl SaturatedSpecimen {
         } = cell;
         sys.set_local_damping(local_damping)?;
         let cfg = sys.config();
-        let (nx, ny, units, tau) =
-            closed_box_grid(cfg.length_x_m, cfg.length_y_m, d50, fluid)?;
+        let (nx, ny, units, tau) = closed_box_grid(cfg.length_x_m, cfg.length_y_m, d50, fluid)?;
         let dx = units.dx_m;
         let below = (platen_z_m / dx).ceil() as usize;
         let nz = match top {
