@@ -172,7 +172,21 @@ pub(super) fn check_element_test(
             );
             undrained_quantities(t, &plan, moduli, report, &problem);
         }
-        report.cost = Some(estimate_element_test_cost(&load, throughput));
+        let mut cost = estimate_element_test_cost(&load, throughput);
+        if t.drainage == "undrained" {
+            let updates = report
+                .quantities
+                .iter()
+                .find(|q| q.name.starts_with("undrained: lattice cell updates per cycle"))
+                .and_then(|q| q.si)
+                .unwrap_or(f64::NAN);
+            cost.notes.push(format!(
+                "undrained: the DEM only; the lattice adds about {updates:.3e} cell updates per \
+                 cycle, some minutes of one core per cycle (docs/soil.md, \"The undrained test \
+                 with the resolved fluid\")"
+            ));
+        }
+        report.cost = Some(cost);
         report.element_test = Some(scenario);
     }
 }
