@@ -86,7 +86,7 @@ fn the_undrained_mode_reports_skempton_b_and_refuses_an_unresolved_grain() {
             .expect("B among the quantities")
     };
     let stiff = b(&r);
-    assert!(stiff >= 0.95 && stiff < 1.0, "{stiff}");
+    assert!((0.95..1.0).contains(&stiff), "{stiff}");
     assert!(r
         .warnings
         .iter()
