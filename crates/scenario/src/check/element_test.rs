@@ -177,7 +177,10 @@ pub(super) fn check_element_test(
             let updates = report
                 .quantities
                 .iter()
-                .find(|q| q.name.starts_with("undrained: lattice cell updates per cycle"))
+                .find(|q| {
+                    q.name
+                        .starts_with("undrained: lattice cell updates per cycle")
+                })
                 .and_then(|q| q.si)
                 .unwrap_or(f64::NAN);
             cost.notes.push(format!(
