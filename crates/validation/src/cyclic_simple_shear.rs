@@ -60,6 +60,14 @@
 //!   to the N / N_L points. A known failure (docs/validation.md): within 0.09 up to N / N_L
 //!   = 0.6, then 0.13-0.22 below the curve at 0.7-0.9.
 
+//!
+//! The undrained test with the resolved pore fluid (`Drainage::Undrained`): `css_undrained_b`
+//! (CI) saturates the quick case's cell in the closed lattice box and measures Skempton's B by
+//! a platen step, at least 0.95 and within 2 % of 1 / (1 + n M / K_f); `css_undrained` (long)
+//! shears it at CSR 0.3 to r_u = 0.95 with the total vertical stress held within 5 %;
+//! `css_undrained_vs_constant_volume` (long) compares the mean N_L of both modes over seeds 1-3
+//! at CSR 0.2 within 20 % (the issue's). Both long cases are known failures (docs/validation.md).
+
 use quicksand_dem::{ContactLaw, Material};
 use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
 use quicksand_soil::deposit::prepare;
