@@ -59,7 +59,6 @@
 //!   before N_L, and as the limit 0.95 at N_L itself (its definition), interpolated linearly
 //!   to the N / N_L points. A known failure (docs/validation.md): within 0.09 up to N / N_L
 //!   = 0.6, then 0.13-0.22 below the curve at 0.7-0.9.
-
 //!
 //! The undrained test with the resolved pore fluid (`Drainage::Undrained`): `css_undrained_b`
 //! (CI) saturates the quick case's cell in the closed lattice box and measures Skempton's B by
