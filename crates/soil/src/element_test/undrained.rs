@@ -58,8 +58,9 @@ use crate::poromechanics::saturated::{closed_box_grid, TOP_FACE};
 use crate::poromechanics::PoreFluidSpec;
 use crate::SoilError;
 
-/// Skempton's B the issue asks of the undrained test (-).
-pub const MIN_SKEMPTON_B: f64 = 0.95;
+/// Skempton's B the undrained test asks of its pore fluid (-): that of a saturated laboratory
+/// sample, [`crate::column::SATURATED_B`].
+pub const MIN_SKEMPTON_B: f64 = crate::column::SATURATED_B;
 
 /// The pore fluid of the undrained test, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

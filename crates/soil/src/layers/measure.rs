@@ -371,6 +371,27 @@ mod tests {
     use quicksand_sim::CoupledSettings;
     use quicksand_units::LatticeUnits;
 
+    /// A DEM system of one soft material (E = 1e7 Pa, Poisson 0.3) of density `rho_kg_m3`,
+    /// Hertz-Mindlin contacts (friction and restitution 0.5), no walls.
+    fn soft_grains(cfg: DemConfig, rho_kg_m3: f64, specs: &[ParticleSpec]) -> System {
+        System::new(
+            cfg,
+            vec![Material {
+                density_kg_m3: rho_kg_m3,
+                youngs_modulus_pa: 1e7,
+                poisson_ratio: 0.3,
+            }],
+            &[PairContactLaw {
+                material_a: 0,
+                material_b: 0,
+                law: ContactLaw::hertz_mindlin(0.5, 0.5),
+            }],
+            specs,
+            Vec::new(),
+        )
+        .unwrap()
+    }
+
     fn lattice(dims: Dims, rho: impl Fn(usize) -> f64) -> LatticeD3Q15 {
         let mut l = LatticeD3Q15::new(&LatticeConfig {
             dims,
@@ -488,22 +509,7 @@ mod tests {
         let mut cfg = DemConfig::new(l, l, 1e-5, 1e-5);
         cfg.time_step_safety = 1.0;
         cfg.gravity_m_s2 = DVec3::new(0.0, 0.0, -g);
-        let sys = System::new(
-            cfg,
-            vec![Material {
-                density_kg_m3: rho_s,
-                youngs_modulus_pa: 1e7,
-                poisson_ratio: 0.3,
-            }],
-            &[PairContactLaw {
-                material_a: 0,
-                material_b: 0,
-                law: ContactLaw::hertz_mindlin(0.5, 0.5),
-            }],
-            &specs,
-            Vec::new(),
-        )
-        .unwrap();
+        let sys = soft_grains(cfg, rho_s, &specs);
         let top = rows as f64 * a;
         let solid = 4.0 / 3.0 * std::f64::consts::PI * (r / a).powi(3);
         let analytic = |z: f64| solid * (rho_s - rho_f) * g * (top - z);
@@ -588,22 +594,7 @@ mod tests {
             .collect();
         let mut cfg = DemConfig::new(1.6e-3, 1.6e-3, 2e-5, 1e-5);
         cfg.time_step_safety = 1.0;
-        let sys = System::new(
-            cfg,
-            vec![Material {
-                density_kg_m3: 2650.0,
-                youngs_modulus_pa: 1e7,
-                poisson_ratio: 0.3,
-            }],
-            &[PairContactLaw {
-                material_a: 0,
-                material_b: 0,
-                law: ContactLaw::hertz_mindlin(0.5, 0.5),
-            }],
-            &specs,
-            Vec::new(),
-        )
-        .unwrap();
+        let sys = soft_grains(cfg, 2650.0, &specs);
         let mut model =
             CoupledModel::new(lat, units, DVec3::ZERO, sys, CoupledSettings::default()).unwrap();
         model.step().unwrap();
@@ -665,22 +656,7 @@ mod tests {
             .collect();
         let mut cfg = DemConfig::new(1.2e-3, 1.2e-3, 2e-5, 1e-5);
         cfg.time_step_safety = 1.0;
-        let sys = System::new(
-            cfg,
-            vec![Material {
-                density_kg_m3: 2650.0,
-                youngs_modulus_pa: 1e7,
-                poisson_ratio: 0.3,
-            }],
-            &[PairContactLaw {
-                material_a: 0,
-                material_b: 0,
-                law: ContactLaw::hertz_mindlin(0.5, 0.5),
-            }],
-            &specs,
-            Vec::new(),
-        )
-        .unwrap();
+        let sys = soft_grains(cfg, 2650.0, &specs);
         let model =
             CoupledModel::new(lat, units, DVec3::ZERO, sys, CoupledSettings::default()).unwrap();
         let layers = Layers::new(0.0, 1.2e-3, 4e-4).unwrap();
@@ -817,22 +793,7 @@ mod tests {
         .collect();
         let mut cfg = DemConfig::new(1.4e-3, 1.2e-3, 1e-5, 1e-5);
         cfg.time_step_safety = 1.0;
-        let sys = System::new(
-            cfg,
-            vec![Material {
-                density_kg_m3: 2650.0,
-                youngs_modulus_pa: 1e7,
-                poisson_ratio: 0.3,
-            }],
-            &[PairContactLaw {
-                material_a: 0,
-                material_b: 0,
-                law: ContactLaw::hertz_mindlin(0.5, 0.5),
-            }],
-            &specs,
-            Vec::new(),
-        )
-        .unwrap();
+        let sys = soft_grains(cfg, 2650.0, &specs);
         let mut model =
             CoupledModel::new(lat, units, DVec3::ZERO, sys, CoupledSettings::default()).unwrap();
         let layers = Layers::new(0.0, 1.6e-3, 3e-4).unwrap();

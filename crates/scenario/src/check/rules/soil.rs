@@ -377,7 +377,7 @@ fn shaking_csr(
 ) -> Option<f64> {
     let gs = s.grains.as_ref()?;
     let g = gs.gravity_m_s2.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if !(g > 0.0) {
+    if g.is_nan() || g <= 0.0 {
         return None;
     }
     let rho_f = s.fluid.density_kg_m3;
