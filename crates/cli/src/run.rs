@@ -468,9 +468,9 @@ fn run_sweep_file(a: RunArgs, text: &str) -> Result<ExitCode> {
     for c in &outcome.summary.curves {
         match &c.fit {
             Some(f) => tracing::info!(
-                "CSR = {:.4} N_L^-{:.4} by {} ({} runs{})",
+                "CSR = {:.4} N_L^{:.4} by {} ({} runs{})",
                 f.a,
-                f.b,
+                -f.b,
                 c.criterion,
                 f.points,
                 f.r_squared
