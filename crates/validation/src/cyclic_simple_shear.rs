@@ -269,7 +269,10 @@ pub fn css_undrained() -> Vec<CaseResult> {
             &format!(
                 "largest r_u = (1 - a_c) u / sigma'_v0 from the lattice (n {:.3}, {} grains; \
                  stop: {:?})",
-                s.porosity, s.free_grains, s.stop_reason
+                s.porosity,
+                s.free_grains,
+                s.stop_reason
+                    .map_or("none".to_string(), |r| format!("{r:?}"))
             ),
             s.max_pore_pressure_ratio,
             1.0,
@@ -703,7 +706,10 @@ fn quick_records(case: &str, r: &CyclicSimpleShear) -> Vec<CaseResult> {
             case,
             &format!(
                 "largest r_u (n {:.3}, {} grains; stop: {:?})",
-                s.porosity, s.free_grains, s.stop_reason
+                s.porosity,
+                s.free_grains,
+                s.stop_reason
+                    .map_or("none".to_string(), |r| format!("{r:?}"))
             ),
             s.max_pore_pressure_ratio,
             1.0,
