@@ -6,12 +6,11 @@
 //!   its rest after saturation;
 //! - `column_closure_strong` and `column_closure_weak` (long, `#[ignore]`d): the default column
 //!   (`examples/strong_shaking_short.toml`, `examples/weak_shaking_short.toml`) at rest and
-//!   during 5 cycles at 0.3 g and 3 cycles at 0.025 g. Both are known failures
-//!   (docs/validation.md, "Total-stress closure"): under strong shaking the vertical inertia of
-//!   the grains above each layer, which the balance sigma'_v + (1 - a_c) u = W' + I contains
-//!   and the two ratios do not, reaches 0.04-0.06 of sigma'_v0 at the peaks (largest
-//!   misclosures 0.060, 0.072, 0.099 bottom first), and the top layer's fluid balance is open
-//!   (-0.193 strong, -0.054 weak).
+//!   during 5 cycles at 0.3 g and 3 cycles at 0.025 g, with the shipped pore fluid (80 m/s).
+//!   The strong case passes there (largest misclosures 0.018-0.047); at 30 m/s, before the
+//!   covering rule kept the fluid's density, both were known failures (docs/validation.md,
+//!   "Total-stress closure": the grains' vertical inertia, 0.04-0.06 of sigma'_v0 at the
+//!   peaks, and the top layer's open fluid balance, -0.193 strong, -0.054 weak).
 
 use quicksand_validation::closure::{column_closure, Closure, CLOSURE_TOLERANCE};
 use quicksand_validation::soil::{
@@ -122,7 +121,7 @@ fn column_closure_at_rest() {
 
 /// The default column under the strong shaking of `examples/strong_shaking_short.toml`.
 #[test]
-#[ignore = "long: about 8 minutes; a known failure, docs/validation.md"]
+#[ignore = "long: about 3-8 minutes"]
 fn column_closure_strong() {
     let dir = tempfile::tempdir().unwrap();
     let c = column_closure(&column(SHIPPED_SOUND_SPEED_M_S, &[]), dir.path(), false).unwrap();
