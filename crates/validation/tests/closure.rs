@@ -7,8 +7,8 @@
 //! - `column_closure_strong` and `column_closure_weak` (long, `#[ignore]`d): the default column
 //!   (`examples/strong_shaking_short.toml`, `examples/weak_shaking_short.toml`) at rest and
 //!   during 5 cycles at 0.3 g and 3 cycles at 0.025 g, with the shipped pore fluid (80 m/s).
-//!   The strong case passes there (largest misclosures 0.018-0.047); at 30 m/s, before the
-//!   covering rule kept the fluid's density, both were known failures (docs/validation.md,
+//!   Both pass there (largest misclosures 0.018-0.047 strong, under 0.003 weak); at 30 m/s,
+//!   before the covering rule kept the fluid's density, both were known failures (docs/validation.md,
 //!   "Total-stress closure": the grains' vertical inertia, 0.04-0.06 of sigma'_v0 at the
 //!   peaks, and the top layer's open fluid balance, -0.193 strong, -0.054 weak).
 
