@@ -71,8 +71,10 @@ pub struct PoreFluidSpec {
 }
 
 impl PoreFluidSpec {
-    /// The default column's pore fluid (`crates/scenario/src/default_scenario.toml`): 1,000
-    /// kg/m^3, 1.44e-3 m^2/s, sound speed 30 m/s, 6 cells per diameter.
+    /// The default column's pore fluid as it was until 2026-12-22: 1,000 kg/m^3, 1.44e-3 m^2/s,
+    /// sound speed 30 m/s (Skempton's B about 0.8), 6 cells per diameter. The shipped column
+    /// now runs at 80 m/s (docs/soil.md, section 10); the poromechanics cases keep this fluid,
+    /// whose lower B makes the B test sensitive to M / K_f and keeps them short.
     pub fn default_column() -> Self {
         Self {
             density_kg_m3: 1000.0,
