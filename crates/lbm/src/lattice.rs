@@ -970,6 +970,83 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             .sum()
     }
 
+    /// Appends the raw stored values of the z-planes `planes` to `out`, slot-major as in
+    /// [`LatticeSnapshot::populations`] (slot `i` of the k-th cell of the range at
+    /// `i * len + k`, `len` the range's cell count). For the halo exchange of a lattice split into
+    /// slabs along z: every slot of a plane is copied, so that the receiving slab's copy of the
+    /// plane is in the same state as its owner's. Either AA parity: the values are those a
+    /// snapshot takes (the x seam's ghost cells are not part of the state).
+    pub fn copy_planes_out(
+        &self,
+        planes: std::ops::Range<usize>,
+        out: &mut Vec<T>,
+    ) -> Result<(), LbmError> {
+        self.check_planes(&planes, false)?;
+        let plane = self.dims.nx * self.dims.ny;
+        let p = self.pops.as_slice();
+        out.reserve(Q * plane * planes.len());
+        for i in 0..Q {
+            let base = i * self.stride;
+            out.extend(
+                (planes.start * plane..planes.end * plane).map(|c| p[base + self.layout.of(c)]),
+            );
+        }
+        Ok(())
+    }
+
+    /// Overwrites the z-planes from `first` on with `values`, laid out as
+    /// [`Lattice::copy_planes_out`] writes them (their number follows from the length). The
+    /// solid flags are not touched: the planes must come from a lattice with the same
+    /// geometry there. Between step pairs only (even step count): after an even step the x
+    /// seam's ghost cells would hold copies of the values replaced.
+    pub fn copy_planes_in(&mut self, first: usize, values: &[T]) -> Result<(), LbmError> {
+        let plane = self.dims.nx * self.dims.ny;
+        let n = values.len() / (Q * plane);
+        if n * Q * plane != values.len() {
+            return Err(LbmError::InvalidParameter {
+                name: "plane values",
+                value: values.len() as f64,
+                allowed: "a whole number of planes of Q values per cell",
+            });
+        }
+        self.check_planes(&(first..first + n), true)?;
+        let (stride, layout) = (self.stride, self.layout);
+        let p = self.pops.as_mut_slice();
+        let len = n * plane;
+        for i in 0..Q {
+            let src = &values[i * len..(i + 1) * len];
+            for (k, &v) in src.iter().enumerate() {
+                p[i * stride + layout.of(first * plane + k)] = v;
+            }
+        }
+        Ok(())
+    }
+
+    fn check_planes(
+        &self,
+        planes: &std::ops::Range<usize>,
+        natural_parity: bool,
+    ) -> Result<(), LbmError> {
+        if natural_parity && self.swapped {
+            return Err(LbmError::InvalidParameter {
+                name: "step count",
+                value: self.steps as f64,
+                allowed: "an even step count (planes are copied between step pairs)",
+            });
+        }
+        if planes.start > planes.end || planes.end > self.dims.nz {
+            return Err(LbmError::OutOfBounds {
+                x: 0,
+                y: 0,
+                z: planes.end,
+                nx: self.dims.nx,
+                ny: self.dims.ny,
+                nz: self.dims.nz,
+            });
+        }
+        Ok(())
+    }
+
     /// Bytes of population storage.
     pub fn population_bytes(&self) -> usize {
         self.pops.len() * std::mem::size_of::<T>()

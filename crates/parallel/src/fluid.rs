@@ -1,0 +1,301 @@
+//! One rank's slab of the fluid lattice.
+//!
+//! A slab is an ordinary [`LatticeD3Q15`] holding the rank's planes and, on each side it
+//! shares with another rank, [`HALO_PLANES`] planes copied from that rank. Its faces are the
+//! whole lattice's, except that a shared side is a no-slip face in the slab's own lattice (any
+//! face would do: what it computes stays in the outermost halo plane).
+//!
+//! **Why this keeps every owned cell exact.** In the AA pattern (`quicksand_lbm::kernel::aa`)
+//! the even step touches only a cell's own slots, and the odd step reads and writes exactly the
+//! slots of the cell and its neighbours that belong to it. Start a pair with every plane of
+//! the slab, halos included, exact. The even step keeps them all exact. In the odd step every
+//! plane but the outermost halo one reads exact slots, so its writes are exact; the outermost
+//! halo plane, missing its outer neighbour, writes wrong values into itself and into the
+//! slots of the next plane in that belong to it. So after the pair the planes from the second
+//! one in are exact, and copying the two halo planes from their owners makes the whole slab
+//! exact again. Every owned cell computes with the values the undivided lattice has, with the
+//! same row length and so the same vector lanes: bit for bit the same result.
+//!
+//! The halos travel once per step pair (two planes of all 15 populations each way). The
+//! guard, and the gathering of the whole lattice on one rank for outputs and checkpoints, are
+//! collective: every rank calls them at the same steps.
+
+use std::ops::Range;
+
+use quicksand_lbm::guard::{first_unstable, Instability};
+use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, NO_BODY};
+
+use crate::comm::Comm;
+use crate::slabs::{SlabPartition, HALO_PLANES};
+use crate::ParallelError;
+
+const Q: usize = 15;
+
+/// One rank's planes of the lattice with their halos.
+pub struct FluidSlab {
+    lattice: LatticeD3Q15,
+    global: Dims,
+    owned: Range<usize>,
+    /// Halo planes below and above the owned ones (0 or [`HALO_PLANES`]).
+    halo: [usize; 2],
+    below: Option<usize>,
+    above: Option<usize>,
+    send: Vec<f64>,
+    recv: Vec<f64>,
+}
+
+impl FluidSlab {
+    /// Rank `rank`'s slab of the lattice whose complete state is `global` (every rank builds
+    /// the same one), as `partition` cuts it.
+    pub fn new(
+        global: &LatticeSnapshot<f64>,
+        partition: &SlabPartition,
+        rank: usize,
+    ) -> Result<Self, ParallelError> {
+        if !global.body_motion.is_empty() || global.owners.iter().any(|&o| o != NO_BODY) {
+            return Err(ParallelError::NotDecomposed {
+                what: "moving bodies",
+            });
+        }
+        let d = global.dims;
+        let owned = partition.owned(rank);
+        let periodic = matches!(global.faces[4], FaceBoundary::Periodic);
+        if partition.periodic() != periodic
+            || partition.owned(partition.ranks() - 1).end != global.dims.nz
+        {
+            return Err(ParallelError::PartitionMismatch {
+                planes: global.dims.nz,
+                periodic,
+            });
+        }
+        let (below, above) = partition.neighbours(rank);
+        let halo = [below, above].map(|n| if n.is_some() { HALO_PLANES } else { 0 });
+        let nz = owned.len() + halo[0] + halo[1];
+        let local = Dims { nz, ..d };
+        let mut faces = global.faces;
+        if below.is_some() {
+            faces[4] = FaceBoundary::NoSlip;
+        }
+        if above.is_some() {
+            faces[5] = FaceBoundary::NoSlip;
+        }
+        // Global plane of each local one.
+        let planes: Vec<usize> = (0..nz)
+            .map(|k| (owned.start + d.nz + k - halo[0]) % d.nz)
+            .collect();
+        let plane = d.nx * d.ny;
+        let cells = d.cells();
+        let mut populations = Vec::with_capacity(Q * plane * nz);
+        for i in 0..Q {
+            for &z in &planes {
+                let a = i * cells + z * plane;
+                populations.extend_from_slice(&global.populations[a..a + plane]);
+            }
+        }
+        let mut flags = Vec::with_capacity(plane * nz);
+        for &z in &planes {
+            flags.extend_from_slice(&global.flags[z * plane..(z + 1) * plane]);
+        }
+        let rows = d.ny * nz;
+        let snap = LatticeSnapshot {
+            dims: local,
+            q: Q,
+            faces,
+            collision: global.collision,
+            relaxation: global.relaxation,
+            body_force_lu: global.body_force_lu,
+            steps: global.steps,
+            swapped: global.swapped,
+            populations,
+            flags,
+            owners: vec![NO_BODY; plane * nz],
+            body_motion: Vec::new(),
+            exchange_bodies: vec![Vec::new(); rows],
+            exchange: vec![Vec::new(); rows],
+        };
+        let mut lattice = LatticeD3Q15::new(&LatticeConfig {
+            dims: local,
+            faces,
+            collision: global.collision,
+            tau: 1.0 / global.relaxation.omega_plus,
+        })?;
+        lattice.restore(&snap)?;
+        let n = Q * plane * HALO_PLANES;
+        Ok(Self {
+            lattice,
+            global: d,
+            owned,
+            halo,
+            below,
+            above,
+            send: Vec::with_capacity(n),
+            recv: vec![0.0; n],
+        })
+    }
+
+    /// The cut of the lattice `global` into `ranks` slabs balanced by fluid cells, periodic in
+    /// z where the lattice is.
+    pub fn partition(
+        global: &LatticeSnapshot<f64>,
+        ranks: usize,
+    ) -> Result<SlabPartition, ParallelError> {
+        let plane = global.dims.nx * global.dims.ny;
+        let weight: Vec<usize> = global
+            .flags
+            .chunks(plane)
+            .map(|p| p.iter().filter(|&&f| f == 0).count())
+            .collect();
+        let periodic = matches!(global.faces[4], FaceBoundary::Periodic);
+        SlabPartition::balanced(&weight, ranks, periodic)
+    }
+
+    /// The slab's own lattice, halos included.
+    pub fn lattice(&self) -> &LatticeD3Q15 {
+        &self.lattice
+    }
+
+    /// The z-planes of the whole lattice this rank owns.
+    pub fn owned(&self) -> Range<usize> {
+        self.owned.clone()
+    }
+
+    /// Time steps taken.
+    pub fn steps(&self) -> u64 {
+        self.lattice.steps()
+    }
+
+    /// Fluid cells of the owned planes.
+    pub fn owned_fluid_cells(&self) -> usize {
+        let plane = self.global.nx * self.global.ny;
+        let first = self.halo[0] * plane;
+        self.lattice.flags()[first..first + self.owned.len() * plane]
+            .iter()
+            .filter(|&&f| f == 0)
+            .count()
+    }
+
+    /// One fluid step on every rank; after the odd step of a pair the halos are exchanged.
+    /// Collective.
+    pub fn step(&mut self, comm: &dyn Comm) -> Result<(), ParallelError> {
+        self.lattice.step();
+        if self.lattice.steps() % 2 == 0 {
+            self.exchange_halos(comm)?;
+        }
+        Ok(())
+    }
+
+    fn exchange_halos(&mut self, comm: &dyn Comm) -> Result<(), ParallelError> {
+        let n = self.owned.len();
+        let first = self.halo[0];
+        // Upwards: the top owned planes to the rank above, the halo below from the rank below.
+        self.send.clear();
+        if self.above.is_some() {
+            self.lattice
+                .copy_planes_out(first + n - HALO_PLANES..first + n, &mut self.send)?;
+        }
+        comm.shift(self.above, &self.send, self.below, &mut self.recv)?;
+        if self.below.is_some() {
+            self.lattice.copy_planes_in(0, &self.recv)?;
+        }
+        // Downwards: the bottom owned planes to the rank below, the halo above from above.
+        self.send.clear();
+        if self.below.is_some() {
+            self.lattice
+                .copy_planes_out(first..first + HALO_PLANES, &mut self.send)?;
+        }
+        comm.shift(self.below, &self.send, self.above, &mut self.recv)?;
+        if self.above.is_some() {
+            self.lattice.copy_planes_in(first + n, &self.recv)?;
+        }
+        Ok(())
+    }
+
+    /// The stability guard over the whole lattice: the same error, naming the same cell, as
+    /// `quicksand_lbm::guard::check` on the undivided lattice. Collective.
+    pub fn check_stability(&self, comm: &dyn Comm, mach_limit: f64) -> Result<(), ParallelError> {
+        let plane = self.global.nx * self.global.ny;
+        let first = self.halo[0] * plane;
+        let local = first..first + self.owned.len() * plane;
+        let found = first_unstable(&self.lattice, local, mach_limit);
+        let mut global_cell = [found.map_or(u64::MAX, |(c, _)| {
+            (c - first + self.owned.start * plane) as u64
+        })];
+        comm.all_min(&mut global_cell)?;
+        if global_cell[0] == u64::MAX {
+            return Ok(());
+        }
+        let cell = global_cell[0] as usize;
+        let mut owner = [if self.owned.contains(&(cell / plane)) {
+            comm.rank() as u64
+        } else {
+            u64::MAX
+        }];
+        comm.all_min(&mut owner)?;
+        let mut what = match found {
+            Some((_, Instability::Density(v))) if owner[0] == comm.rank() as u64 => vec![0.0, v],
+            Some((_, Instability::Velocity(v))) if owner[0] == comm.rank() as u64 => vec![1.0, v],
+            Some((_, Instability::Mach(v))) if owner[0] == comm.rank() as u64 => vec![2.0, v],
+            _ => Vec::new(),
+        };
+        comm.broadcast(owner[0] as usize, &mut what)?;
+        let value = what.get(1).copied().unwrap_or(f64::NAN);
+        let instability = match what.first().copied() {
+            Some(k) if k == 0.0 => Instability::Density(value),
+            Some(k) if k == 1.0 => Instability::Velocity(value),
+            _ => Instability::Mach(value),
+        };
+        let (x, y, z) = self.global.coords(cell);
+        Err(instability
+            .error(self.lattice.steps(), [x, y, z], mach_limit)
+            .into())
+    }
+
+    /// Gathers the owned planes of every rank on `root`: there the complete state of the
+    /// undivided lattice, built from `template` (the whole lattice's snapshot from which the
+    /// slabs were made: its geometry, faces and physics) with this step's populations; `None`
+    /// on the other ranks. Collective.
+    pub fn gather(
+        &self,
+        comm: &dyn Comm,
+        root: usize,
+        partition: &SlabPartition,
+        template: Option<&LatticeSnapshot<f64>>,
+    ) -> Result<Option<LatticeSnapshot<f64>>, ParallelError> {
+        let first = self.halo[0];
+        let mut mine = Vec::new();
+        self.lattice
+            .copy_planes_out(first..first + self.owned.len(), &mut mine)?;
+        let Some(parts) = comm.gather(root, &mine)? else {
+            return Ok(None);
+        };
+        let Some(template) = template else {
+            return Ok(None);
+        };
+        let plane = self.global.nx * self.global.ny;
+        let cells = self.global.cells();
+        let mut populations = vec![0.0; Q * cells];
+        for (r, part) in parts.iter().enumerate() {
+            let z = partition.owned(r);
+            let len = z.len() * plane;
+            if part.len() != Q * len {
+                return Err(crate::CommError::Length {
+                    rank: r,
+                    me: comm.rank(),
+                    expected: Q * len,
+                    got: part.len(),
+                }
+                .into());
+            }
+            for i in 0..Q {
+                let a = i * cells + z.start * plane;
+                populations[a..a + len].copy_from_slice(&part[i * len..(i + 1) * len]);
+            }
+        }
+        Ok(Some(LatticeSnapshot {
+            steps: self.lattice.steps(),
+            swapped: self.lattice.steps() % 2 == 1,
+            populations,
+            ..template.clone()
+        }))
+    }
+}

@@ -1,0 +1,148 @@
+//! A lattice stepped slab by slab on 1-4 in-process ranks gives bit for bit the populations of
+//! the undivided lattice, whatever its z faces, and its guard names the same cell.
+
+use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot};
+use quicksand_parallel::{Comm, FluidSlab, LocalRanks};
+
+/// A lattice with obstacles, a body force and a disturbed initial state, so that every
+/// population differs from cell to cell.
+fn lattice(z_faces: [FaceBoundary; 2], collision: Collision) -> LatticeD3Q15 {
+    let dims = Dims {
+        nx: 11,
+        ny: 6,
+        nz: 17,
+    };
+    let mut faces = [FaceBoundary::Periodic; 6];
+    faces[2] = FaceBoundary::NoSlip;
+    faces[3] = FaceBoundary::MovingWall {
+        velocity_lu: [0.01, 0.0, 0.002],
+    };
+    faces[4] = z_faces[0];
+    faces[5] = z_faces[1];
+    let mut l = LatticeD3Q15::new(&LatticeConfig {
+        dims,
+        faces,
+        collision,
+        tau: 0.8,
+    })
+    .unwrap();
+    for (x, y, z) in [
+        (3, 2, 4),
+        (4, 2, 4),
+        (7, 3, 9),
+        (1, 1, 16),
+        (5, 4, 0),
+        (2, 3, 8),
+    ] {
+        l.set_solid(x, y, z, true).unwrap();
+    }
+    l.set_body_force([2e-6, -1e-6, 3e-6]);
+    l.fill_equilibrium(|c| {
+        let (x, y, z) = dims.coords(c);
+        let s = (0.3 * x as f64 + 0.7 * y as f64 + 0.45 * z as f64).sin();
+        (
+            1.0 + 0.01 * s,
+            [0.01 * s, -0.004 * s * s, 0.006 * (z as f64 * 0.4).cos()],
+        )
+    });
+    l
+}
+
+fn stepped(mut l: LatticeD3Q15, steps: u64) -> LatticeSnapshot<f64> {
+    for _ in 0..steps {
+        l.step();
+    }
+    l.snapshot()
+}
+
+fn decomposed(l: &LatticeD3Q15, ranks: usize, steps: u64) -> LatticeSnapshot<f64> {
+    let global = l.snapshot();
+    let results = LocalRanks::run(ranks, |comm| {
+        let partition = FluidSlab::partition(&global, comm.size()).unwrap();
+        let mut slab = FluidSlab::new(&global, &partition, comm.rank()).unwrap();
+        for _ in 0..steps {
+            slab.step(comm).unwrap();
+        }
+        slab.check_stability(comm, 0.3).unwrap();
+        slab.gather(comm, 0, &partition, (comm.rank() == 0).then_some(&global))
+            .unwrap()
+    });
+    results.into_iter().next().flatten().unwrap()
+}
+
+#[test]
+fn slabs_step_bit_for_bit_as_the_undivided_lattice() {
+    let cases = [
+        ([FaceBoundary::Periodic; 2], Collision::Bgk),
+        (
+            [
+                FaceBoundary::NoSlip,
+                FaceBoundary::Pressure { density_lu: 0.998 },
+            ],
+            Collision::default(),
+        ),
+        (
+            [
+                FaceBoundary::MovingWall {
+                    velocity_lu: [0.0, 0.003, 0.0],
+                },
+                FaceBoundary::NoSlip,
+            ],
+            Collision::Bgk,
+        ),
+    ];
+    for (z_faces, collision) in cases {
+        for steps in [6, 7] {
+            let whole = stepped(lattice(z_faces, collision), steps);
+            for ranks in 1..=4 {
+                let parts = decomposed(&lattice(z_faces, collision), ranks, steps);
+                assert_eq!(parts.steps, whole.steps);
+                assert_eq!(parts.swapped, whole.swapped);
+                let differ = parts
+                    .populations
+                    .iter()
+                    .zip(&whole.populations)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(
+                    differ, 0,
+                    "{z_faces:?} {collision:?}, {ranks} ranks, {steps} steps: {differ} values differ"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_guard_names_the_cell_the_undivided_guard_names() {
+    let mut l = lattice([FaceBoundary::Periodic; 2], Collision::Bgk);
+    // Two cells far too fast, in different slabs; the lower index is the one reported.
+    l.fill_equilibrium(|c| {
+        let (x, y, z) = l_dims().coords(c);
+        let fast = (x, y, z) == (6, 2, 12) || (x, y, z) == (2, 4, 3);
+        (1.0, [if fast { 0.25 } else { 0.0 }, 0.0, 0.0])
+    });
+    let expected = quicksand_lbm::guard::check(&l, 0.3)
+        .unwrap_err()
+        .to_string();
+    assert!(expected.contains("(2, 4, 3)"), "{expected}");
+    let global = l.snapshot();
+    for ranks in 1..=4 {
+        let errors = LocalRanks::run(ranks, |comm| {
+            let partition = FluidSlab::partition(&global, comm.size()).unwrap();
+            let slab = FluidSlab::new(&global, &partition, comm.rank()).unwrap();
+            slab.check_stability(comm, 0.3).unwrap_err().to_string()
+        });
+        for e in errors {
+            assert_eq!(e, expected, "{ranks} ranks");
+        }
+    }
+}
+
+fn l_dims() -> Dims {
+    Dims {
+        nx: 11,
+        ny: 6,
+        nz: 17,
+    }
+}
