@@ -47,6 +47,22 @@ pub enum RunError {
         /// The fluid model's error.
         source: quicksand_sim::SimError,
     },
+    /// A decomposed run could not be set up or its ranks could not communicate.
+    #[error("{origin}: {source}")]
+    Parallel {
+        /// The scenario file.
+        origin: String,
+        /// The decomposition's error.
+        source: quicksand_parallel::ParallelError,
+    },
+    /// Another rank of a decomposed run failed; this rank stopped with it.
+    #[error("rank {rank}: {message}")]
+    OnRank {
+        /// The lowest rank that failed.
+        rank: usize,
+        /// Its error, as it printed it.
+        message: String,
+    },
     /// A coupled step failed.
     #[error("{origin}: at fluid step {step}: {source}")]
     Coupled {

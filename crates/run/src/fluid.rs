@@ -13,7 +13,8 @@ use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use quicksand_sim::FluidSummary;
+use quicksand_scenario::assemble::Built;
+use quicksand_sim::{FluidModel, FluidSummary};
 use quicksand_units::{DerivedFluid, Warning};
 use serde::Serialize;
 
@@ -81,28 +82,8 @@ pub fn run_fluid_with(
     } else {
         0
     };
-    write_atomic(&out.join("scenario.toml"), resolved.as_bytes())?;
-    files.push("scenario.toml".to_string());
-    let derived_json = serde_json::to_string_pretty(&DerivedFile {
-        derived: &built.derived,
-        cells: scenario.domain.cells,
-        fluid_cells: built.model.lattice().fluid_cells(),
-        warnings: &built.warnings,
-    })
-    .expect("plain data serialises");
-    write_atomic(&out.join("derived.json"), derived_json.as_bytes())?;
-    files.push("derived.json".to_string());
-
-    let mut reporters = Reporters::new(1);
-    reporters
-        .add(FluidSummaryCsv::new(out, scenario.run.csv_every_steps))
-        .add(FieldsVtk::new(
-            out,
-            scenario.run.vtk_every_steps,
-            1,
-            built.derived.units,
-            false,
-        ));
+    write_inputs(scenario, &built, &resolved, out, &mut files)?;
+    let mut reporters = fluid_reporters(scenario, &built, out);
     reporters.start(&built.model, start, &mut files)?;
     let total = scenario.run.steps;
     let checkpoint_every = scenario.run.checkpoint_every_steps;
@@ -129,8 +110,69 @@ pub fn run_fluid_with(
         }
     }
     reporters.finish(&mut files)?;
+    finish_run(
+        scenario,
+        &built.model,
+        out,
+        files,
+        stepping_s,
+        total - start,
+    )
+}
+
+/// Writes `scenario.toml` (the scenario as resolved) and `derived.json` into `out`.
+pub(crate) fn write_inputs(
+    scenario: &Scenario,
+    built: &Built,
+    resolved: &str,
+    out: &Path,
+    files: &mut Vec<String>,
+) -> Result<(), RunError> {
+    write_atomic(&out.join("scenario.toml"), resolved.as_bytes())?;
+    files.push("scenario.toml".to_string());
+    let derived_json = serde_json::to_string_pretty(&DerivedFile {
+        derived: &built.derived,
+        cells: scenario.domain.cells,
+        fluid_cells: built.model.lattice().fluid_cells(),
+        warnings: &built.warnings,
+    })
+    .expect("plain data serialises");
+    write_atomic(&out.join("derived.json"), derived_json.as_bytes())?;
+    files.push("derived.json".to_string());
+    Ok(())
+}
+
+/// The outputs of a fluid run, in their order: `fluid_summary.csv`, the fluid VTK series.
+pub(crate) fn fluid_reporters<'a>(
+    scenario: &Scenario,
+    built: &Built,
+    out: &'a Path,
+) -> Reporters<'a, FluidModel> {
+    let mut reporters = Reporters::new(1);
+    reporters
+        .add(FluidSummaryCsv::new(out, scenario.run.csv_every_steps))
+        .add(FieldsVtk::new(
+            out,
+            scenario.run.vtk_every_steps,
+            1,
+            built.derived.units,
+            false,
+        ));
+    reporters
+}
+
+/// Lists the checkpoints, forms the final report of `model` after `steps` steps that took
+/// `stepping_s` and writes it as `summary.json`.
+pub(crate) fn finish_run(
+    scenario: &Scenario,
+    model: &FluidModel,
+    out: &Path,
+    mut files: Vec<String>,
+    stepping_s: f64,
+    steps: u64,
+) -> Result<RunReport, RunError> {
     list_checkpoints(out, &mut files);
-    let final_state = built.model.summary();
+    let final_state = model.summary();
     let f = scenario.fluid.body_force_n_m3;
     let fmag = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
     let darcy = (fmag > 0.0).then(|| {
@@ -138,12 +180,12 @@ pub fn run_fluid_with(
         let along = (0..3).map(|a| us[a] * f[a]).sum::<f64>() / fmag;
         scenario.fluid.density_kg_m3 * scenario.fluid.kinematic_viscosity_m2_s * along / fmag
     });
-    let cells = built.model.lattice().dims().cells() as f64;
+    let cells = model.lattice().dims().cells() as f64;
     let report = RunReport {
         final_state,
         darcy_permeability_m2: darcy,
         wall_s: stepping_s,
-        mlups: cells * (total - start) as f64 / stepping_s / 1e6,
+        mlups: cells * steps as f64 / stepping_s / 1e6,
         files: {
             files.push("summary.json".to_string());
             files
@@ -156,8 +198,8 @@ pub fn run_fluid_with(
 
 /// Restores `model` from the newest checkpoint in `out`, which must belong to the scenario
 /// `resolved`; returns the step it continues from.
-fn resume_fluid(
-    model: &mut quicksand_sim::FluidModel,
+pub(crate) fn resume_fluid(
+    model: &mut FluidModel,
     out: &Path,
     resolved: &str,
 ) -> Result<u64, RunError> {

@@ -80,6 +80,16 @@ impl FluidModel {
         &self.units
     }
 
+    /// Steps between two scans of the stability guard (>= 1).
+    pub fn guard_every(&self) -> u64 {
+        self.guard_every
+    }
+
+    /// Largest Mach number the guard accepts.
+    pub fn mach_limit(&self) -> f64 {
+        self.mach_limit
+    }
+
     /// Sets the body-force density (N/m^3), e.g. a pressure gradient driving flow through pores.
     pub fn set_body_force_n_m3(&mut self, f: [f64; 3]) {
         let lu = f.map(|v| self.units.force_density_lu(v));

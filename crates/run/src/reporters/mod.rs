@@ -131,6 +131,16 @@ impl<'a, M: ?Sized> Reporters<'a, M> {
         Ok(())
     }
 
+    /// Whether any reporter records after the step that reached `step` of `total` (what
+    /// [`Reporters::after_step`] would do): a decomposed run gathers its state only then.
+    pub fn any_due(&self, step: u64, total: u64) -> bool {
+        step == total
+            || self
+                .list
+                .iter()
+                .any(|r| due(r.every_steps(), step, self.stride))
+    }
+
     /// [`Reporter::finish`] of each, in order.
     pub fn finish(&mut self, files: &mut Vec<String>) -> Result<(), RunError> {
         self.list.iter_mut().try_for_each(|r| r.finish(files))

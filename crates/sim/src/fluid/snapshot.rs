@@ -27,6 +27,13 @@ impl FluidModel {
         }
     }
 
+    /// Replaces the lattice's state by `lattice` (e.g. gathered from the ranks of a
+    /// decomposed run), keeping the initial mass. On error the model is unchanged.
+    pub fn restore_lattice(&mut self, lattice: &LatticeSnapshot<f64>) -> Result<(), SimError> {
+        self.lattice.restore(lattice)?;
+        Ok(())
+    }
+
     /// Replaces the state by `snap`, taken from a model built from the same scenario. On error
     /// the model is unchanged.
     pub fn restore(&mut self, snap: &FluidSnapshot) -> Result<(), SimError> {
