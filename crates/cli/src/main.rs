@@ -3,6 +3,7 @@
 mod bench;
 mod check;
 mod log;
+mod ranks;
 mod run;
 mod validate;
 
@@ -121,13 +122,29 @@ fn main() -> ExitCode {
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_default();
         eprintln!("error: internal error (a bug in quicksand, please report it): {msg}{at}");
+        ranks::Ranks::abort_all();
     }));
     let cli = Cli::parse();
     let verbosity = log::Verbosity {
         quiet: cli.quiet,
         verbose: cli.verbose,
     };
-    log::init(verbosity);
+    let ranks = ranks::Ranks::init();
+    let comm = ranks.comm();
+    ranks.share_cores();
+    // Rank 0 logs and reports for all; the others stay silent.
+    if comm.rank() == 0 {
+        log::init(verbosity);
+    }
+    if comm.size() > 1 && !matches!(cli.command, Command::Run { .. }) {
+        if comm.rank() == 0 {
+            tracing::error!(
+                "only `quicksand run` runs on several ranks; start the other commands without \
+                 mpirun"
+            );
+        }
+        return ExitCode::from(check::EXIT_INVALID);
+    }
     let result = match cli.command {
         Command::Check {
             scenario,
@@ -148,14 +165,17 @@ fn main() -> ExitCode {
             force,
             progress_every_s,
             resume,
-        } => run::run(run::RunArgs {
-            scenario,
-            out,
-            force,
-            verbosity,
-            progress_every_s,
-            resume,
-        }),
+        } => run::run(
+            run::RunArgs {
+                scenario,
+                out,
+                force,
+                verbosity,
+                progress_every_s,
+                resume,
+            },
+            comm,
+        ),
         Command::Validate {
             cases,
             json,

@@ -11,7 +11,9 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use quicksand_parallel::Comm;
 use quicksand_run::element_test::{run_element_test, ElementTestReport};
+use quicksand_run::fluid_ranks::run_fluid_on_ranks;
 use quicksand_run::job::{run_scenario, Finished};
 use quicksand_run::sweep::{run_sweep, same_sweep, SweepEvent, SWEEP_FILE};
 use quicksand_run::RunError;
@@ -180,7 +182,7 @@ fn base_dir(scenario: Option<&PathBuf>) -> PathBuf {
         .unwrap_or_default()
 }
 
-pub fn run(mut a: RunArgs) -> Result<ExitCode> {
+pub fn run(mut a: RunArgs, comm: &dyn Comm) -> Result<ExitCode> {
     if let Some(dir) = &a.resume {
         if !dir.is_dir() {
             bail!("cannot resume: {} is not a run folder", dir.display());
@@ -198,6 +200,13 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
         let text = std::fs::read_to_string(p)
             .with_context(|| format!("cannot read scenario {}", p.display()))?;
         if is_sweep(&text) {
+            if comm.size() > 1 {
+                bail!(
+                    "{}: a sweep runs its runs one after another on one rank; start it without \
+                     mpirun",
+                    p.display()
+                );
+            }
             return run_sweep_file(a, &text);
         }
     }
@@ -213,11 +222,17 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     };
     let origin = report.file.clone();
     if report.runnable() && report.element_test.is_some() {
+        if comm.size() > 1 {
+            bail!("{origin}: element tests run on one rank; start it without mpirun");
+        }
         return run_element_test_scenario(&a, report);
     }
     let quantities = report.quantities.clone();
     let cost = report.cost.clone();
     let (sc, _derived, warnings) = report.into_runnable()?;
+    if comm.size() > 1 {
+        return run_on_ranks(&a, comm, &sc, &origin, &quantities, &warnings);
+    }
     let out = &a.out;
     let resume = a.resume.is_some();
     if resume && out.join(SWEEP_FILE).is_file() {
@@ -263,6 +278,69 @@ pub fn run(mut a: RunArgs) -> Result<ExitCode> {
     };
     log_finished(&report);
     tracing::info!("results in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `quicksand run` on several ranks (`mpirun -np N`): a fluid scenario, its lattice cut into
+/// slabs (`quicksand_run::fluid_ranks`); rank 0 writes the files, the log and the progress.
+fn run_on_ranks(
+    a: &RunArgs,
+    comm: &dyn Comm,
+    sc: &Scenario,
+    origin: &str,
+    quantities: &[Quantity],
+    warnings: &[Finding],
+) -> Result<ExitCode> {
+    if sc.grains.is_some() || sc.deposit.is_some() {
+        bail!(
+            "{origin}: only fluid scenarios run on several ranks so far (grains, deposits and \
+             shaking are not decomposed yet); start it without mpirun"
+        );
+    }
+    let root = comm.rank() == 0;
+    let resume = a.resume.is_some();
+    let opened = if root {
+        open_output(&a.out, a.force, resume)
+    } else {
+        Ok(())
+    };
+    if !comm.all_true(opened.is_ok())? {
+        opened?;
+        bail!("rank 0 could not open the output folder");
+    }
+    handle_signals()?;
+    tracing::info!(
+        "quicksand {}: running {origin} on {} ranks",
+        env!("CARGO_PKG_VERSION"),
+        comm.size()
+    );
+    log_scenario(sc, quantities, warnings);
+    let watch = RefCell::new(Watch::new(
+        log::bar_possible(a.verbosity) && root,
+        a.progress_every_s,
+        cells(sc),
+    ));
+    let mut progress = |done: u64, total: u64| watch.borrow_mut().progress(done, total);
+    let control = RunControl {
+        resume,
+        stop: Some(&STOP),
+        settling: None,
+    };
+    match finished(run_fluid_on_ranks(
+        comm,
+        sc,
+        origin,
+        &a.out,
+        &mut progress,
+        control,
+    ))? {
+        Ok(Some(report)) => {
+            log_finished(&Finished::Fluid(report));
+            tracing::info!("results in {}", a.out.display());
+        }
+        Ok(None) => {}
+        Err(code) => return Ok(code),
+    }
     Ok(ExitCode::SUCCESS)
 }
 

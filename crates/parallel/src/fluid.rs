@@ -239,9 +239,9 @@ impl FluidSlab {
         };
         comm.broadcast(owner[0] as usize, &mut what)?;
         let value = what.get(1).copied().unwrap_or(f64::NAN);
-        let instability = match what.first().copied() {
-            Some(k) if k == 0.0 => Instability::Density(value),
-            Some(k) if k == 1.0 => Instability::Velocity(value),
+        let instability = match what.first().map(|&k| k as usize) {
+            Some(0) => Instability::Density(value),
+            Some(1) => Instability::Velocity(value),
             _ => Instability::Mach(value),
         };
         let (x, y, z) = self.global.coords(cell);

@@ -121,3 +121,11 @@ impl Comm for MpiComm {
         Ok(())
     }
 }
+
+/// Ends every rank of the MPI job with exit code `code`, from anywhere (a panic hook): no
+/// rank is left waiting for one that failed.
+pub fn abort_world(code: i32) {
+    if mpi::environment::is_initialized() && !mpi::environment::is_finalized() {
+        SimpleCommunicator::world().abort(code);
+    }
+}

@@ -1,0 +1,181 @@
+//! `mpirun -np N quicksand run` of a fluid scenario (issue 23): on 2, 3 and 4 ranks the binary
+//! writes the files of the run on one rank byte for byte (timings and run.log aside), a
+//! checkpoint written on 2 ranks resumes on 1 and on 4 with the same files, and a lattice too
+//! thin for the ranks stops every rank with one message.
+//!
+//! Only with `--features mpi` (`.ci/run` builds it and runs this file); needs Open MPI's
+//! `mpirun` (`.ci/install-mpi`). Four ranks on two cores run oversubscribed.
+
+#![cfg(feature = "mpi")]
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// 8 x 6 x 24 cells: walls and a moving wall in y, a no-slip floor and a pressure top in z,
+/// a sphere across two slabs, a body force; records, fields and checkpoints at steps that
+/// fall on both parities.
+const SCENARIO: &str = r#"
+[run]
+steps = 60
+csv_every_steps = 3
+vtk_every_steps = 13
+checkpoint_every_steps = 25
+[domain]
+cells = [8, 6, 24]
+y_min = { kind = "no_slip" }
+y_max = { kind = "moving_wall", velocity_m_s = [1.0e-4, 0.0, 0.0] }
+z_min = { kind = "no_slip" }
+z_max = { kind = "pressure", excess_pressure_pa = 0.0 }
+[fluid]
+density_kg_m3 = 1000.0
+kinematic_viscosity_m2_s = 1.0e-6
+dx_m = 1.0e-4
+tau = 0.8
+max_velocity_m_s = 1.0e-3
+body_force_n_m3 = [2.0, 0.0, 0.5]
+[[obstacle]]
+shape = "sphere"
+center_m = [4e-4, 3e-4, 1.2e-3]
+radius_m = 2.2e-4
+"#;
+
+fn quicksand(ranks: Option<usize>) -> Command {
+    let bin = env!("CARGO_BIN_EXE_quicksand");
+    let mut c = match ranks {
+        None => Command::new(bin),
+        Some(n) => {
+            let mut c = Command::new("mpirun");
+            c.args(["--oversubscribe", "-np", &n.to_string(), bin]);
+            c
+        }
+    };
+    // CI runs as root, which Open MPI refuses unless told.
+    c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1");
+    c
+}
+
+fn run(ranks: Option<usize>, args: &[&str]) -> Output {
+    quicksand(ranks).args(args).output().expect("mpirun starts")
+}
+
+/// Every file of the folder but run.log; in summary.json the timings are blanked.
+fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().into_string().unwrap();
+        if name == "run.log" {
+            continue;
+        }
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            v["wall_s"] = 0.into();
+            v["mlups"] = 0.into();
+            bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
+fn assert_same(got: &BTreeMap<String, Vec<u8>>, reference: &BTreeMap<String, Vec<u8>>, what: &str) {
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        reference.keys().collect::<Vec<_>>(),
+        "{what}"
+    );
+    for (name, bytes) in reference {
+        assert!(got[name] == *bytes, "{name} differs: {what}");
+    }
+}
+
+fn ok(o: &Output, what: &str) {
+    assert!(
+        o.status.success(),
+        "{what}: {}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn runs_on_two_three_and_four_ranks_write_the_files_of_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("fluid.toml");
+    std::fs::write(&file, SCENARIO).unwrap();
+    let f = file.to_str().unwrap();
+    let one = dir.path().join("one");
+    ok(
+        &run(None, &["run", f, "--out", one.to_str().unwrap()]),
+        "one rank",
+    );
+    let reference = contents(&one);
+    assert!(reference.contains_key("fluid_000013.vti") && reference.contains_key("checkpoint.qsc"));
+    for n in [2, 3, 4] {
+        let out = dir.path().join(format!("r{n}"));
+        let o = run(Some(n), &["run", f, "--out", out.to_str().unwrap()]);
+        ok(&o, &format!("{n} ranks"));
+        let log = std::fs::read_to_string(out.join("run.log")).unwrap();
+        assert!(log.contains(&format!("on {n} ranks")), "{log}");
+        assert_same(&contents(&out), &reference, &format!("{n} ranks"));
+    }
+}
+
+#[test]
+fn a_checkpoint_written_on_two_ranks_resumes_on_one_and_on_four() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("fluid.toml");
+    std::fs::write(&file, SCENARIO).unwrap();
+    let f = file.to_str().unwrap();
+    let one = dir.path().join("one");
+    ok(
+        &run(None, &["run", f, "--out", one.to_str().unwrap()]),
+        "one rank",
+    );
+    let reference = contents(&one);
+    for resume_on in [None, Some(4)] {
+        let out = dir.path().join(format!("resumed_on_{resume_on:?}"));
+        let o = run(Some(2), &["run", f, "--out", out.to_str().unwrap()]);
+        ok(&o, "two ranks");
+        // As if killed while writing the checkpoint of step 50: the one of step 25, written on
+        // two ranks, is the newest left, with records and fields written past it.
+        std::fs::remove_file(out.join("checkpoint.qsc")).unwrap();
+        std::fs::rename(out.join("checkpoint.prev.qsc"), out.join("checkpoint.qsc")).unwrap();
+        let o = run(resume_on, &["run", "--resume", out.to_str().unwrap()]);
+        ok(&o, &format!("resumed on {resume_on:?} ranks"));
+        assert_same(
+            &contents(&out),
+            &reference,
+            &format!("written on 2 ranks, resumed on {resume_on:?}"),
+        );
+    }
+}
+
+#[test]
+fn too_many_ranks_stop_every_rank_with_one_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("fluid.toml");
+    std::fs::write(&file, SCENARIO).unwrap();
+    let out = dir.path().join("r13");
+    let o = run(
+        Some(13),
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].contains("13 ranks cannot split 24 z-planes"),
+        "{err}"
+    );
+}
