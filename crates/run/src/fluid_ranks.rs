@@ -92,14 +92,13 @@ pub fn run_fluid_on_ranks(
             slab.check_stability(comm, mach_limit).map_err(par)?;
         }
         stepping_s += ts.elapsed().as_secs_f64();
+        // One reduction a step: the stop flag (any rank's), and rank 0's timer and records.
         let asked = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
-        let mut go_on = [u64::from(!asked), u64::from(!(root && wall.due()))];
-        comm.all_min(&mut go_on).map_err(|e| par(e.into()))?;
-        let stop = go_on[0] == 0;
-        let checkpoint =
-            stop || go_on[1] == 0 || (checkpoint_every > 0 && step % checkpoint_every == 0);
-        let record = reporters.as_ref().is_some_and(|r| r.any_due(step, total));
-        let record = comm.any_true(record).map_err(|e| par(e.into()))?;
+        let due = reporters.as_ref().is_some_and(|r| r.any_due(step, total));
+        let mut not = [!asked, !(root && wall.due()), !due].map(u64::from);
+        comm.all_min(&mut not).map_err(|e| par(e.into()))?;
+        let [stop, timer, record] = not.map(|v| v == 0);
+        let checkpoint = stop || timer || (checkpoint_every > 0 && step % checkpoint_every == 0);
         if record || checkpoint {
             let gathered = slab
                 .gather(comm, 0, &partition, root.then_some(&template))
