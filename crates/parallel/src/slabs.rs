@@ -27,8 +27,12 @@ pub struct SlabPartition {
 }
 
 impl SlabPartition {
-    /// Cuts `weight.len()` planes into `ranks` slabs of about equal total weight (e.g. the
-    /// fluid cells of each plane: the kernel's work), each at least [`HALO_PLANES`] planes.
+    /// Cuts `weight.len()` planes into `ranks` slabs, each at least [`HALO_PLANES`] planes,
+    /// balancing the ranks' work: the smallest bound on any rank's work for which cutting each
+    /// slab as long as the bound allows shares out every plane. A rank's work is the weight
+    /// of its planes (e.g. their fluid cells, what the kernel updates) plus that of the halo
+    /// planes it steps with them on each side it shares. A plane counts at least 1, so that
+    /// solid planes are shared out too.
     pub fn balanced(weight: &[usize], ranks: usize, periodic: bool) -> Result<Self, ParallelError> {
         let nz = weight.len();
         let ranks = ranks.max(1);
@@ -40,29 +44,88 @@ impl SlabPartition {
                 most: nz / HALO_PLANES,
             });
         }
-        // Every plane counts at least 1, so that solid planes are shared out too.
+        let w: Vec<u64> = weight.iter().map(|&v| v.max(1) as u64).collect();
         let mut cum = Vec::with_capacity(nz + 1);
-        cum.push(0u128);
-        for &w in weight {
-            cum.push(cum[cum.len() - 1] + w.max(1) as u128);
+        cum.push(0u64);
+        for &v in &w {
+            cum.push(cum[cum.len() - 1] + v);
         }
-        let total = cum[nz];
-        let mut cuts = vec![0usize; ranks + 1];
-        cuts[ranks] = nz;
-        for k in 1..ranks {
-            let target = total * k as u128 / ranks as u128;
-            // The plane boundary whose cumulative weight is nearest the target.
-            let above = cum.partition_point(|&c| c < target).min(nz);
-            let below = above.saturating_sub(1);
-            let mut cut = if target - cum[below] <= cum[above] - target {
-                below
+        let sum = |a: usize, b: usize| cum[b] - cum[a];
+        // The halo planes below plane `a` and from plane `b` on (wrapped where periodic).
+        let halo_below = |a: usize| -> u64 {
+            (1..=HALO_PLANES)
+                .map(|k| {
+                    if a >= k {
+                        w[a - k]
+                    } else if periodic {
+                        w[nz + a - k]
+                    } else {
+                        0
+                    }
+                })
+                .sum()
+        };
+        let halo_above = |b: usize| -> u64 {
+            (0..HALO_PLANES)
+                .map(|k| {
+                    if b + k < nz {
+                        w[b + k]
+                    } else if periodic {
+                        w[b + k - nz]
+                    } else {
+                        0
+                    }
+                })
+                .sum()
+        };
+        let shares = |r: usize, side_below: bool| -> bool {
+            ranks > 1 && (periodic || if side_below { r > 0 } else { r + 1 < ranks })
+        };
+        let work = |r: usize, a: usize, b: usize| -> u64 {
+            sum(a, b)
+                + if shares(r, true) { halo_below(a) } else { 0 }
+                + if shares(r, false) { halo_above(b) } else { 0 }
+        };
+        // Greedy cuts for a bound on the work: each slab as long as the bound allows, leaving
+        // enough planes for the ranks after it; `None` where the bound is too small.
+        let cuts_for = |bound: u64| -> Option<Vec<usize>> {
+            let mut cuts = vec![0usize];
+            for r in 0..ranks {
+                let a = cuts[r];
+                let last = nz - (ranks - 1 - r) * HALO_PLANES;
+                let mut b = a + HALO_PLANES;
+                if b > last || work(r, a, b) > bound {
+                    return None;
+                }
+                while b < last && (r + 1 < ranks) && work(r, a, b + 1) <= bound {
+                    b += 1;
+                }
+                if r + 1 == ranks {
+                    if work(r, a, nz) > bound {
+                        return None;
+                    }
+                    b = nz;
+                }
+                cuts.push(b);
+            }
+            Some(cuts)
+        };
+        // The smallest bound that admits cuts (work grows with the bound's slack: bisection).
+        let (mut lo, mut hi) = (0u64, work(0, 0, nz) + cum[nz]);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if cuts_for(mid).is_some() {
+                hi = mid;
             } else {
-                above
-            };
-            cut = cut.max(cuts[k - 1] + HALO_PLANES);
-            cut = cut.min(nz - (ranks - k) * HALO_PLANES);
-            cuts[k] = cut;
+                lo = mid + 1;
+            }
         }
+        let cuts = cuts_for(lo).ok_or(ParallelError::TooFewPlanes {
+            planes: nz,
+            ranks,
+            min: HALO_PLANES,
+            most: nz / HALO_PLANES,
+        })?;
         Ok(Self { cuts, periodic })
     }
 
@@ -103,9 +166,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn uniform_planes_are_shared_out_evenly() {
-        let p = SlabPartition::balanced(&[10; 12], 3, false).unwrap();
-        assert_eq!([p.owned(0), p.owned(1), p.owned(2)], [0..4, 4..8, 8..12]);
+    fn uniform_planes_are_shared_out_by_work_halos_included() {
+        // Edge ranks step one halo side, the middle one two: 5 + 2, 4 + 4, 5 + 2 planes
+        // would be uneven; 5, 3, 5 planes give 7, 7, 7.
+        let p = SlabPartition::balanced(&[10; 13], 3, false).unwrap();
+        assert_eq!([p.owned(0), p.owned(1), p.owned(2)], [0..5, 5..8, 8..13]);
+        let even = SlabPartition::balanced(&[10; 12], 2, false).unwrap();
+        assert_eq!([even.owned(0), even.owned(1)], [0..6, 6..12]);
         assert_eq!(p.neighbours(0), (None, Some(1)));
         assert_eq!(p.neighbours(2), (Some(1), None));
         let q = SlabPartition::balanced(&[10; 12], 3, true).unwrap();
@@ -117,6 +184,8 @@ mod tests {
     fn heavy_planes_get_narrower_slabs_but_never_below_the_halo() {
         let mut w = vec![1; 20];
         w[..5].fill(100);
+        // Rank 0: 3 heavy planes and 2 heavy halo planes (500); rank 1: 2 heavy and 15 light
+        // planes and 2 heavy halo planes (415). Cutting after 2 planes would give 400 and 515.
         let p = SlabPartition::balanced(&w, 2, false).unwrap();
         assert_eq!(p.owned(0), 0..3);
         let q = SlabPartition::balanced(&[0, 0, 0, 0, 1000, 1000], 3, false).unwrap();

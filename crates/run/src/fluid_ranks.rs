@@ -133,6 +133,7 @@ pub fn run_fluid_on_ranks(
             return Err(interrupted(out, step));
         }
     }
+    log_balance(comm, &slab, stepping_s).map_err(|e| par(e.into()))?;
     let finished = match (built, reporters) {
         (Some(b), Some(mut r)) => r.finish(&mut files).and_then(|()| {
             finish_run(scenario, &b.model, out, files, stepping_s, total - start).map(Some)
@@ -140,6 +141,39 @@ pub fn run_fluid_on_ranks(
         _ => Ok(None),
     };
     agree(comm, finished)
+}
+
+/// Logs (rank 0) each rank's planes, fluid cells and stepping time, the load balance of the
+/// run. Collective.
+fn log_balance(
+    comm: &dyn Comm,
+    slab: &FluidSlab,
+    stepping_s: f64,
+) -> Result<(), quicksand_parallel::CommError> {
+    let owned = slab.owned();
+    let mine = [
+        owned.start as f64,
+        owned.end as f64,
+        slab.owned_fluid_cells() as f64,
+        slab.lattice().dims().nz as f64,
+        stepping_s,
+    ];
+    if let Some(all) = comm.gather(0, &mine)? {
+        let slowest = all.iter().map(|r| r[4]).fold(0.0, f64::max);
+        for (r, v) in all.iter().enumerate() {
+            tracing::info!(
+                "rank {r}: z-planes {}..{} ({} with halos), {} fluid cells, stepping {:.2} s \
+                 ({:.0} % of the slowest)",
+                v[0],
+                v[1],
+                v[3],
+                v[2],
+                v[4],
+                100.0 * v[4] / slowest.max(1e-300)
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Ends a phase that may have failed on some ranks only: if any rank failed, every rank
