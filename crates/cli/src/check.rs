@@ -21,6 +21,7 @@ pub struct CheckArgs {
     pub strict: bool,
     pub json: Option<PathBuf>,
     pub no_calibrate: bool,
+    pub ranks: Option<usize>,
     pub reference: bool,
 }
 
@@ -54,8 +55,75 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
         let mut out = std::io::stdout().lock();
         // A closed pipe (`quicksand check s.toml | head`) is not an error of the scenario.
         let _ = print_report(&mut out, &report);
+        if let Some(n) = a.ranks {
+            let _ = print_ranks(&mut out, &report, n);
+        }
     }
     Ok(exit_code(&report, a.strict))
+}
+
+/// The run on `ranks` MPI ranks: the slabs `quicksand_parallel::SlabPartition` would cut (by
+/// whole planes, the obstacles' cells counted as fluid), each rank's memory and the halo
+/// traffic per step pair.
+fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::Result<()> {
+    use quicksand_scenario::cost::{
+        bytes_text, FLAG_BYTES_PER_CELL, POPULATION_BYTES_PER_CELL, VTK_TRANSIENT_BYTES_PER_CELL,
+    };
+    writeln!(out, "on {ranks} ranks (z-slabs, docs/parallel.md)")?;
+    let Some(sc) = r.scenario.as_ref() else {
+        return Ok(());
+    };
+    if sc.grains.is_some() || sc.deposit.is_some() || r.element_test.is_some() {
+        writeln!(
+            out,
+            "  runs on one rank only: grains and element tests are not decomposed yet"
+        )?;
+        return Ok(());
+    }
+    let [nx, ny, nz] = sc.domain.cells;
+    let plane = (nx * ny) as u64;
+    let periodic = matches!(
+        sc.domain.z_min,
+        quicksand_scenario::sections::fluid::FaceSpec::Periodic
+    );
+    let partition =
+        match quicksand_parallel::SlabPartition::balanced(&vec![nx * ny; nz], ranks, periodic) {
+            Ok(p) => p,
+            Err(e) => return writeln!(out, "  not possible: {e}"),
+        };
+    let per_cell = POPULATION_BYTES_PER_CELL + FLAG_BYTES_PER_CELL + 4;
+    let whole = plane * nz as u64 * per_cell;
+    for k in 0..ranks {
+        let owned = partition.owned(k);
+        let (below, above) = partition.neighbours(k);
+        let halo = quicksand_parallel::HALO_PLANES
+            * (usize::from(below.is_some()) + usize::from(above.is_some()));
+        let stepped = (owned.len() + halo) as u64 * plane;
+        writeln!(
+            out,
+            "  rank {k:<3} z-planes {:>5}..{:<5} +{halo} halo planes  {} stepped cells, {} of slab",
+            owned.start,
+            owned.end,
+            stepped,
+            bytes_text(stepped * per_cell)
+        )?;
+    }
+    let halo_bytes = quicksand_parallel::HALO_PLANES as u64 * plane * POPULATION_BYTES_PER_CELL;
+    writeln!(
+        out,
+        "  {:<38} {} each way per shared side",
+        "halo traffic per step pair",
+        bytes_text(halo_bytes)
+    )?;
+    writeln!(
+        out,
+        "  {:<38} {} (every rank builds the whole lattice before cutting its slab; rank 0 \
+         keeps it for the outputs, +{} while writing VTK)",
+        "memory per rank besides the slab",
+        bytes_text(whole),
+        bytes_text(plane * nz as u64 * VTK_TRANSIENT_BYTES_PER_CELL)
+    )?;
+    Ok(())
 }
 
 fn exit_code(r: &CheckReport, strict: bool) -> ExitCode {

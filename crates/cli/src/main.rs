@@ -45,6 +45,10 @@ enum Command {
         /// estimate then).
         #[arg(long)]
         no_calibrate: bool,
+        /// Also estimate the run on this many MPI ranks: each rank's z-planes, memory and halo
+        /// traffic (docs/parallel.md).
+        #[arg(long, value_name = "N")]
+        ranks: Option<usize>,
         /// Print the scenario reference (docs/scenario.md, generated from the schema) and exit.
         #[arg(long)]
         reference: bool,
@@ -151,12 +155,14 @@ fn main() -> ExitCode {
             strict,
             json,
             no_calibrate,
+            ranks,
             reference,
         } => check::check(check::CheckArgs {
             scenario,
             strict,
             json,
             no_calibrate,
+            ranks,
             reference,
         }),
         Command::Run {

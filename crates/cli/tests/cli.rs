@@ -720,3 +720,33 @@ fn bench_coupled_column_times_the_shaken_default_column_against_the_empty_box() 
         .sum();
     assert!(sum > 0.0 && sum <= f("timed_s") * (1.0 + 1e-9), "{v}");
 }
+
+#[test]
+fn check_estimates_the_slabs_of_a_run_on_several_ranks() {
+    let root = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/lid_driven_box.toml"
+    );
+    let o = quicksand()
+        .args(["check", "--no-calibrate", "--ranks", "3", root])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    // 32 planes: the edge ranks step one halo side, the middle one two.
+    let ranks: Vec<&str> = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("rank "))
+        .collect();
+    assert_eq!(ranks.len(), 3, "{text}");
+    assert!(
+        ranks[1].contains("+4 halo planes") && ranks[0].contains("+2 halo planes"),
+        "{text}"
+    );
+    assert!(text.contains("halo traffic per step pair"), "{text}");
+    let o = quicksand()
+        .args(["check", "--no-calibrate", "--ranks", "2"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("runs on one rank only"));
+}
