@@ -133,6 +133,17 @@ fn main() -> ExitCode {
         quiet: cli.quiet,
         verbose: cli.verbose,
     };
+    // A binary without MPI under mpirun would run N independent copies into one folder.
+    if let (Some((rank, size)), false) = (ranks::Ranks::launched_with(), ranks::Ranks::has_mpi()) {
+        if rank == 0 {
+            eprintln!(
+                "error: started as one of {size} MPI processes, but this quicksand was built \
+                 without MPI: build it with `cargo build --release -p quicksand-cli --features \
+                 mpi` (README, \"Several ranks\")"
+            );
+        }
+        return ExitCode::from(check::EXIT_INVALID);
+    }
     let ranks = ranks::Ranks::init();
     let comm = ranks.comm();
     ranks.share_cores();

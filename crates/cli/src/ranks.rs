@@ -45,6 +45,24 @@ impl Ranks {
         quicksand_parallel::comm::mpi::abort_world(101);
     }
 
+    /// The number of processes a launcher (`mpirun`, `srun`) started this one among, as its
+    /// environment says (Open MPI's and MPICH's variables); `None` when started alone.
+    pub fn launched_with() -> Option<(usize, usize)> {
+        let var = |names: &[&str]| {
+            names
+                .iter()
+                .find_map(|n| std::env::var(n).ok()?.parse::<usize>().ok())
+        };
+        let size = var(&["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"])?;
+        let rank = var(&["OMPI_COMM_WORLD_RANK", "PMI_RANK"]).unwrap_or(0);
+        (size > 1).then_some((rank, size))
+    }
+
+    /// Whether this binary speaks MPI.
+    pub fn has_mpi() -> bool {
+        cfg!(feature = "mpi")
+    }
+
     /// Gives each rank its share of this node's cores for its threads (unless
     /// `RAYON_NUM_THREADS` says otherwise): Open MPI tells how many ranks share the node.
     pub fn share_cores(&self) {
