@@ -12,33 +12,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 
-/// 8 x 6 x 24 cells: walls and a moving wall in y, a no-slip floor and a pressure top in z,
-/// a sphere across two slabs, a body force; records, fields and checkpoints at steps that
-/// fall on both parities.
-const SCENARIO: &str = r#"
-[run]
-steps = 60
-csv_every_steps = 3
-vtk_every_steps = 13
-checkpoint_every_steps = 25
-[domain]
-cells = [8, 6, 24]
-y_min = { kind = "no_slip" }
-y_max = { kind = "moving_wall", velocity_m_s = [1.0e-4, 0.0, 0.0] }
-z_min = { kind = "no_slip" }
-z_max = { kind = "pressure", excess_pressure_pa = 0.0 }
-[fluid]
-density_kg_m3 = 1000.0
-kinematic_viscosity_m2_s = 1.0e-6
-dx_m = 1.0e-4
-tau = 0.8
-max_velocity_m_s = 1.0e-3
-body_force_n_m3 = [2.0, 0.0, 0.5]
-[[obstacle]]
-shape = "sphere"
-center_m = [4e-4, 3e-4, 1.2e-3]
-radius_m = 2.2e-4
-"#;
+/// The small fluid run of the tests on several ranks (its header says what it holds).
+const SCENARIO: &str = include_str!("../../run/tests/fixtures/fluid_slabs.toml");
 
 fn quicksand(ranks: Option<usize>) -> Command {
     let bin = env!("CARGO_BIN_EXE_quicksand");

@@ -2,6 +2,8 @@
 //! files, byte for byte, as the run on one rank (timings in summary.json aside), and a run
 //! stopped on one number of ranks resumes on another with the same files.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,49 +14,11 @@ use quicksand_run::fluid_ranks::run_fluid_on_ranks;
 use quicksand_run::{RunControl, RunError};
 use quicksand_scenario::Scenario;
 
-const SCENARIO: &str = r#"
-[run]
-steps = 40
-csv_every_steps = 3
-vtk_every_steps = 9
-checkpoint_every_steps = 10
-[domain]
-cells = [8, 6, 13]
-y_min = { kind = "no_slip" }
-y_max = { kind = "moving_wall", velocity_m_s = [1.0e-4, 0.0, 0.0] }
-[fluid]
-density_kg_m3 = 1000.0
-kinematic_viscosity_m2_s = 1.0e-6
-dx_m = 1.0e-4
-tau = 0.8
-max_velocity_m_s = 1.0e-3
-body_force_n_m3 = [2.0, 0.0, 0.5]
-[[obstacle]]
-shape = "sphere"
-center_m = [4e-4, 3e-4, 6.5e-4]
-radius_m = 2.2e-4
-"#;
+/// 8 x 6 x 24 cells with z walls (the fixture's header says what else it holds).
+const SCENARIO: &str = include_str!("fixtures/fluid_slabs.toml");
 
 fn scenario(text: &str) -> Scenario {
     Scenario::parse(text, "ranks.toml").unwrap()
-}
-
-/// Every file of the folder; in summary.json the timings are blanked.
-fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let e = e.unwrap();
-        let name = e.file_name().into_string().unwrap();
-        let mut bytes = std::fs::read(e.path()).unwrap();
-        if name == "summary.json" {
-            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-            v["wall_s"] = 0.into();
-            v["mlups"] = 0.into();
-            bytes = serde_json::to_vec_pretty(&v).unwrap();
-        }
-        out.insert(name, bytes);
-    }
-    out
 }
 
 fn on_ranks(
@@ -95,23 +59,30 @@ fn assert_same(got: &BTreeMap<String, Vec<u8>>, reference: &BTreeMap<String, Vec
 
 #[test]
 fn a_run_on_several_ranks_writes_the_files_of_the_run_on_one() {
-    for text in [
-        SCENARIO.to_string(),
-        SCENARIO.replace(
-            "[fluid]",
-            "z_min = { kind = \"no_slip\" }\nz_max = { kind = \"pressure\", excess_pressure_pa = 0.0 }\n[fluid]",
-        ),
-    ] {
+    let periodic = SCENARIO
+        .replace("z_min = { kind = \"no_slip\" }\n", "")
+        .replace(
+            "z_max = { kind = \"pressure\", excess_pressure_pa = 0.0 }\n",
+            "",
+        );
+    assert_ne!(periodic, SCENARIO);
+    for text in [SCENARIO.to_string(), periodic] {
         let one = tempfile::tempdir().unwrap();
         run_fluid(&scenario(&text), "ranks.toml", one.path(), &mut |_, _| {}).unwrap();
-        let reference = contents(one.path());
-        assert!(reference.contains_key("fluid_000018.vti") && reference.contains_key("checkpoint.qsc"));
+        let reference = common::folder_contents(one.path());
+        assert!(
+            reference.contains_key("fluid_000013.vti") && reference.contains_key("checkpoint.qsc")
+        );
         for ranks in 2..=4 {
             let dir = tempfile::tempdir().unwrap();
             for r in on_ranks(&text, ranks, dir.path(), false, None) {
                 assert!(r.unwrap(), "only rank 0 reports");
             }
-            assert_same(&contents(dir.path()), &reference, &format!("{ranks} ranks"));
+            assert_same(
+                &common::folder_contents(dir.path()),
+                &reference,
+                &format!("{ranks} ranks"),
+            );
         }
     }
 }
@@ -126,7 +97,7 @@ fn a_run_stopped_on_three_ranks_resumes_on_two_and_on_one() {
         &mut |_, _| {},
     )
     .unwrap();
-    let reference = contents(one.path());
+    let reference = common::folder_contents(one.path());
     for resume_on in [2, 1] {
         let dir = tempfile::tempdir().unwrap();
         for r in on_ranks(SCENARIO, 3, dir.path(), false, Some(16)) {
@@ -139,7 +110,7 @@ fn a_run_stopped_on_three_ranks_resumes_on_two_and_on_one() {
             r.unwrap();
         }
         assert_same(
-            &contents(dir.path()),
+            &common::folder_contents(dir.path()),
             &reference,
             &format!("stopped on 3 ranks, resumed on {resume_on}"),
         );
@@ -149,10 +120,10 @@ fn a_run_stopped_on_three_ranks_resumes_on_two_and_on_one() {
 #[test]
 fn a_lattice_too_thin_for_the_ranks_stops_every_rank_with_one_message() {
     let dir = tempfile::tempdir().unwrap();
-    let errors = on_ranks(SCENARIO, 7, dir.path(), false, None);
+    let errors = on_ranks(SCENARIO, 13, dir.path(), false, None);
     for e in errors {
         let e = e.unwrap_err().to_string();
-        assert!(e.contains("7 ranks cannot split 13 z-planes"), "{e}");
+        assert!(e.contains("13 ranks cannot split 24 z-planes"), "{e}");
     }
 }
 

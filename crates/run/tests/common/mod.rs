@@ -71,6 +71,31 @@ pub fn stopped_and_resumed_with(
     (dir, said)
 }
 
+/// Every file of the folder, run.log aside; in summary.json the timings (`wall_s`, `mlups`,
+/// `time_breakdown_s`) are blanked.
+pub fn folder_contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().into_string().unwrap();
+        if name == "run.log" {
+            continue;
+        }
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            for key in ["wall_s", "mlups", "time_breakdown_s"] {
+                if v.get(key).is_some() {
+                    v[key] = 0.into();
+                }
+            }
+            bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
 /// Requires the same file names and, checkpoints aside, the same bytes.
 pub fn assert_same_files(
     got: &BTreeMap<String, Vec<u8>>,
