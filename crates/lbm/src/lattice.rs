@@ -118,6 +118,10 @@ pub struct Lattice<T: Real, S: Stencil<Q>, const Q: usize> {
     partial: PartialCells,
     exchange: Vec<Vec<[f64; 7]>>,
     covering_mass: f64,
+    /// The node coordinate along z of each plane and the periods of the whole lattice, for a
+    /// slab of one ([`Lattice::set_slab_geometry`]); no planes and `None` otherwise.
+    z_nodes: Vec<f64>,
+    slab_periods: Option<Periods>,
     simd: SimdLevel,
     _stencil: PhantomData<S>,
 }
@@ -215,6 +219,8 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             partial: PartialCells::default(),
             exchange: vec![Vec::new(); d.rows()],
             covering_mass: 0.0,
+            z_nodes: Vec::new(),
+            slab_periods: None,
             simd: SimdLevel::detect(),
             _stencil: PhantomData,
         };
@@ -358,6 +364,36 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         Periods([0, 1, 2].map(|a| {
             matches!(self.faces[2 * a], FaceBoundary::Periodic).then_some(d.extent(a) as f64)
         }))
+    }
+
+    /// Makes this lattice a slab of a larger one for the bodies' geometry: its plane z is plane
+    /// `planes[z]` of the whole lattice, whose periodic lengths are `periods`. Body centres
+    /// ([`BodyMotion::centre_lu`]) are then node coordinates of the whole lattice, and every
+    /// link midpoint, wall distance and lever arm is computed from the same numbers as there
+    /// (a halo plane across a periodic seam has the coordinate of the plane it copies, not one
+    /// beyond the period, whose minimum image would round differently). Faces the slab shares
+    /// with other slabs are not periodic in the slab, whatever the whole lattice's are.
+    pub fn set_slab_geometry(
+        &mut self,
+        planes: &[usize],
+        periods: Periods,
+    ) -> Result<(), LbmError> {
+        if planes.len() != self.dims.nz {
+            return Err(LbmError::InvalidParameter {
+                name: "slab planes",
+                value: planes.len() as f64,
+                allowed: "one plane of the whole lattice per z-plane of the slab",
+            });
+        }
+        self.z_nodes = planes.iter().map(|&z| z as f64).collect();
+        self.slab_periods = Some(periods);
+        Ok(())
+    }
+
+    /// Periodic lengths the bodies' geometry uses: the whole lattice's in a slab, else
+    /// [`Lattice::periods`].
+    pub fn body_periods(&self) -> Periods {
+        self.slab_periods.unwrap_or_else(|| self.periods())
     }
 
     /// Sets the kinematics of the moving bodies (lattice units); body `b` is `motion[b]`.
@@ -547,7 +583,8 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
                 allowed: "an index below the number of bodies set by set_body_motion",
             });
         }
-        let periods = self.periods();
+        let periods = self.body_periods();
+        let z_nodes = &self.z_nodes;
         let mut loads = vec![BodyLoad::default(); nb];
         // (cell, body that left it) and (cell, body that now covers it).
         let mut uncovered = Vec::new();
@@ -571,7 +608,11 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         }
         let node = |c: usize| {
             let (x, y, z) = d.coords(c);
-            [x as f64, y as f64, z as f64]
+            [
+                x as f64,
+                y as f64,
+                z_nodes.get(z).copied().unwrap_or(z as f64),
+            ]
         };
         let mut mass_change = 0.0;
         for &(c, b) in &covered {
@@ -750,7 +791,8 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             bodies: Bodies {
                 owner: &self.owner,
                 motion: &self.bodies,
-                periods: self.periods(),
+                periods: self.body_periods(),
+                z_nodes: &self.z_nodes,
                 surface: self.surface,
                 radius: &self.body_radius,
                 saved: self.saved.as_mut_ptr(),
@@ -874,7 +916,8 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
                     &Bodies {
                         owner: &self.owner,
                         motion: &self.bodies,
-                        periods: self.periods(),
+                        periods: self.body_periods(),
+                        z_nodes: &self.z_nodes,
                         surface: BodySurface::HalfWay,
                         radius: &self.body_radius,
                         saved: std::ptr::null_mut(),

@@ -39,11 +39,4 @@ pub enum ParallelError {
         /// Whether its z axis is periodic.
         periodic: bool,
     },
-    /// The lattice holds moving bodies or partially saturated cells, which are not yet
-    /// decomposed.
-    #[error("the lattice holds {what}; only the fluid alone runs on several ranks so far")]
-    NotDecomposed {
-        /// What the lattice holds.
-        what: &'static str,
-    },
 }

@@ -16,6 +16,14 @@
 //! exact again. Every owned cell computes with the values the undivided lattice has, with the
 //! same row length and so the same vector lanes: bit for bit the same result.
 //!
+//! **Moving bodies.** A slab keeps the bodies' owner map and kinematics of the lattice it was
+//! cut from, and computes their links' geometry in the whole lattice's node coordinates
+//! (`Lattice::set_slab_geometry`), so its moving-wall and interpolated links are those of the
+//! undivided lattice too, as long as the covering map stays as it was cut: re-mapping moving
+//! grains across slabs (the refill reads neighbours, which needs a third halo plane, and the
+//! covering rule's mass balance is a sum over the whole lattice) is not decomposed yet, nor
+//! the bodies' loads, a sum over all rows.
+//!
 //! The halos travel once per step pair (two planes of all 15 populations each way). The
 //! guard, and the gathering of the whole lattice on one rank for outputs and checkpoints, are
 //! collective: every rank calls them at the same steps.
@@ -23,7 +31,7 @@
 use std::ops::Range;
 
 use quicksand_lbm::guard::{first_unstable, Instability};
-use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, NO_BODY};
+use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, Periods};
 
 use crate::comm::Comm;
 use crate::slabs::{SlabPartition, HALO_PLANES};
@@ -52,13 +60,6 @@ impl FluidSlab {
         partition: &SlabPartition,
         rank: usize,
     ) -> Result<Self, ParallelError> {
-        if !global.body_motion.is_empty() || global.owners.iter().any(|&o| o != NO_BODY) {
-            return Err(ParallelError::NotDecomposed {
-                what: "moving bodies",
-            });
-        }
-        let d = global.dims;
-        let owned = partition.owned(rank);
         let periodic = matches!(global.faces[4], FaceBoundary::Periodic);
         if partition.periodic() != periodic
             || partition.owned(partition.ranks() - 1).end != global.dims.nz
@@ -68,6 +69,8 @@ impl FluidSlab {
                 periodic,
             });
         }
+        let d = global.dims;
+        let owned = partition.owned(rank);
         let (below, above) = partition.neighbours(rank);
         let halo = [below, above].map(|n| if n.is_some() { HALO_PLANES } else { 0 });
         let nz = owned.len() + halo[0] + halo[1];
@@ -93,10 +96,15 @@ impl FluidSlab {
             }
         }
         let mut flags = Vec::with_capacity(plane * nz);
+        let mut owners = Vec::with_capacity(plane * nz);
+        let (mut exchange_bodies, mut exchange) = (Vec::new(), Vec::new());
         for &z in &planes {
             flags.extend_from_slice(&global.flags[z * plane..(z + 1) * plane]);
+            owners.extend_from_slice(&global.owners[z * plane..(z + 1) * plane]);
+            let rows = z * d.ny..(z + 1) * d.ny;
+            exchange_bodies.extend_from_slice(&global.exchange_bodies[rows.clone()]);
+            exchange.extend_from_slice(&global.exchange[rows]);
         }
-        let rows = d.ny * nz;
         let snap = LatticeSnapshot {
             dims: local,
             q: Q,
@@ -108,10 +116,10 @@ impl FluidSlab {
             swapped: global.swapped,
             populations,
             flags,
-            owners: vec![NO_BODY; plane * nz],
-            body_motion: Vec::new(),
-            exchange_bodies: vec![Vec::new(); rows],
-            exchange: vec![Vec::new(); rows],
+            owners,
+            body_motion: global.body_motion.clone(),
+            exchange_bodies,
+            exchange,
         };
         let mut lattice = LatticeD3Q15::new(&LatticeConfig {
             dims: local,
@@ -120,6 +128,10 @@ impl FluidSlab {
             tau: 1.0 / global.relaxation.omega_plus,
         })?;
         lattice.restore(&snap)?;
+        let periods = Periods([0, 1, 2].map(|a| {
+            matches!(global.faces[2 * a], FaceBoundary::Periodic).then_some(d.extent(a) as f64)
+        }));
+        lattice.set_slab_geometry(&planes, periods)?;
         let n = Q * plane * HALO_PLANES;
         Ok(Self {
             lattice,
@@ -152,6 +164,12 @@ impl FluidSlab {
     /// The slab's own lattice, halos included.
     pub fn lattice(&self) -> &LatticeD3Q15 {
         &self.lattice
+    }
+
+    /// The slab's own lattice, to set what its snapshot does not carry (the bodies' radii and
+    /// surface rule, as on the whole lattice).
+    pub fn lattice_mut(&mut self) -> &mut LatticeD3Q15 {
+        &mut self.lattice
     }
 
     /// The z-planes of the whole lattice this rank owns.

@@ -146,3 +146,104 @@ fn l_dims() -> Dims {
         nz: 17,
     }
 }
+
+/// Three moving, spinning spheres (one across the periodic z seam where z is periodic, one
+/// across a slab boundary) covering the lattice of `lattice`, with `surface`.
+fn with_bodies(z_faces: [FaceBoundary; 2], surface: quicksand_lbm::BodySurface) -> LatticeD3Q15 {
+    use quicksand_lbm::{BodyMotion, CoverMass, NO_BODY};
+    let mut l = lattice(z_faces, Collision::default());
+    let d = l.dims();
+    let bodies = [
+        (
+            [5.2, 3.1, 16.4],
+            2.6,
+            [0.004, -0.002, 0.003],
+            [0.0, 0.003, -0.002],
+        ),
+        (
+            [2.3, 2.4, 8.6],
+            2.2,
+            [-0.003, 0.001, -0.004],
+            [0.002, 0.0, 0.004],
+        ),
+        (
+            [8.1, 2.9, 4.2],
+            2.4,
+            [0.001, 0.002, 0.005],
+            [-0.003, 0.001, 0.0],
+        ),
+    ];
+    let motion: Vec<BodyMotion> = bodies
+        .iter()
+        .map(|&(c, _, v, w)| BodyMotion {
+            centre_lu: c,
+            velocity_lu: v,
+            omega_lu: w,
+        })
+        .collect();
+    let radius: Vec<f64> = bodies.iter().map(|b| b.1).collect();
+    let periods = l.periods();
+    let mut cover = vec![NO_BODY; d.cells()];
+    for (c, slot) in cover.iter_mut().enumerate() {
+        if l.is_solid(c) {
+            continue;
+        }
+        let (x, y, z) = d.coords(c);
+        for (b, &(centre, r, _, _)) in bodies.iter().enumerate() {
+            let a = periods.min_image([x as f64, y as f64, z as f64], centre);
+            if a.iter().map(|v| v * v).sum::<f64>() < r * r {
+                *slot = b as u32;
+            }
+        }
+    }
+    l.set_body_motion(&motion);
+    l.set_body_radii(&radius);
+    l.set_body_surface(surface);
+    l.cover_cells_with(&cover, CoverMass::KeepDensity).unwrap();
+    l
+}
+
+#[test]
+fn moving_body_links_on_slabs_step_bit_for_bit_as_on_the_undivided_lattice() {
+    use quicksand_lbm::BodySurface;
+    let walls = [
+        FaceBoundary::NoSlip,
+        FaceBoundary::Pressure { density_lu: 1.001 },
+    ];
+    for z_faces in [[FaceBoundary::Periodic; 2], walls] {
+        for surface in [BodySurface::HalfWay, BodySurface::Interpolated] {
+            let steps = 8;
+            let mut whole = with_bodies(z_faces, surface);
+            let global = whole.snapshot();
+            for _ in 0..steps {
+                whole.step();
+            }
+            let whole = whole.snapshot();
+            let radius = [2.6, 2.2, 2.4];
+            for ranks in 1..=4 {
+                let results = LocalRanks::run(ranks, |comm| {
+                    let partition = FluidSlab::partition(&global, comm.size()).unwrap();
+                    let mut slab = FluidSlab::new(&global, &partition, comm.rank()).unwrap();
+                    slab.lattice_mut().set_body_radii(&radius);
+                    slab.lattice_mut().set_body_surface(surface);
+                    for _ in 0..steps {
+                        slab.step(comm).unwrap();
+                    }
+                    slab.gather(comm, 0, &partition, (comm.rank() == 0).then_some(&global))
+                        .unwrap()
+                });
+                let parts = results.into_iter().next().flatten().unwrap();
+                let differ = parts
+                    .populations
+                    .iter()
+                    .zip(&whole.populations)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(
+                    differ, 0,
+                    "{z_faces:?} {surface:?}, {ranks} ranks: {differ} differ"
+                );
+            }
+        }
+    }
+}

@@ -93,6 +93,10 @@ pub struct Bodies<'a> {
     pub motion: &'a [BodyMotion],
     /// Periodic lengths for lever arms.
     pub periods: Periods,
+    /// The node coordinate along z of each z-plane, in a slab of a larger lattice
+    /// (`Lattice::set_slab_geometry`), so that the bodies' geometry is computed in the
+    /// coordinates of the whole lattice; empty: plane z is at z.
+    pub z_nodes: &'a [f64],
     /// How populations bounce back from the bodies' surfaces.
     pub surface: BodySurface,
     /// Body radii (lattice spacings), for [`BodySurface::Interpolated`].
@@ -103,6 +107,12 @@ pub struct Bodies<'a> {
 }
 
 impl Bodies<'_> {
+    /// Node coordinate along z of plane `z`.
+    #[inline(always)]
+    pub fn node_z(&self, z: usize) -> f64 {
+        self.z_nodes.get(z).copied().unwrap_or(z as f64)
+    }
+
     /// The body owning the solid cell reached from `pos` along `d`, if the link stays inside the
     /// domain (possibly across periodic faces).
     #[inline(always)]
@@ -132,7 +142,8 @@ impl Bodies<'_> {
     /// lever arm from the body's centre.
     #[inline(always)]
     fn link_velocity(&self, b: u32, pos: [usize; 3], d: [i32; 3]) -> ([f64; 3], [f64; 3]) {
-        let p = [0, 1, 2].map(|a| pos[a] as f64 + 0.5 * d[a] as f64);
+        let node = [pos[0] as f64, pos[1] as f64, self.node_z(pos[2])];
+        let p = [0, 1, 2].map(|a| node[a] + 0.5 * d[a] as f64);
         self.motion[b as usize].surface_velocity(p, &self.periods)
     }
 }
@@ -210,7 +221,7 @@ unsafe fn moving_before<T: Real, S: Stencil<Q>, const Q: usize>(
     sums: &mut [[f64; 7]],
     buf: &mut [std::mem::MaybeUninit<[f64; 4]>; LINK_SEGMENT],
 ) {
-    let (yf, zf) = (y as f64, z as f64);
+    let (yf, zf) = (y as f64, ctx.bodies.node_z(z));
     // Per-direction constants as tables (the direction is a run-time value here).
     let tab: [([f64; 3], f64, usize, usize); Q] = std::array::from_fn(|i| {
         let e = S::E[i];
@@ -318,7 +329,7 @@ unsafe fn moving_before_interpolated<T: Real, S: Stencil<Q>, const Q: usize>(
     sums: &mut [[f64; 7]],
     scratch: &mut [LinkScratch],
 ) {
-    let (yf, zf) = (y as f64, z as f64);
+    let (yf, zf) = (y as f64, ctx.bodies.node_z(z));
     let tab: [([f64; 3], f64, usize, usize); Q] = std::array::from_fn(|i| {
         let e = S::E[i];
         (
@@ -965,7 +976,7 @@ fn partial_update<T: Real, S: Stencil<Q>, const Q: usize>(
         return;
     }
     let body = ctx.partial.cells.owner(c);
-    let centre = pos.map(|v| v as f64);
+    let centre = [pos[0] as f64, pos[1] as f64, ctx.bodies.node_z(pos[2])];
     let (u_s, arm) = match ctx.bodies.motion.get(body as usize) {
         Some(m) => m.surface_velocity(centre, &ctx.bodies.periods),
         None => ([0.0; 3], [0.0; 3]),
