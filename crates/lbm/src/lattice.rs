@@ -867,17 +867,44 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
     /// number of steps. Summed per row, then over rows in a fixed order, so
     /// the result does not depend on the thread count.
     pub fn body_loads(&self) -> Vec<BodyLoad> {
-        let mut out = vec![BodyLoad::default(); self.bodies.len()];
+        let mut entries = Vec::new();
+        self.row_exchange(0..self.dims.rows(), &mut entries);
+        self.loads_from_row_exchange(&entries)
+    }
+
+    /// The momentum sums of rows `rows` (x-row indices) in their last odd step, appended to
+    /// `out` in the order [`Lattice::body_loads`] adds them: row by row, each row's bodies in
+    /// its slot order, 8 values each (the body index, then force and torque sums and the
+    /// injected mass). The rows of several slabs, concatenated in the whole lattice's row
+    /// order, give [`Lattice::loads_from_row_exchange`] the undivided lattice's loads.
+    pub fn row_exchange(&self, rows: std::ops::Range<usize>, out: &mut Vec<f64>) {
         if self.steps == 0 {
-            return out;
+            return;
         }
-        for (row, sums) in self.plan.rows.iter().zip(&self.exchange) {
+        for (row, sums) in self
+            .plan
+            .rows
+            .iter()
+            .zip(&self.exchange)
+            .take(rows.end)
+            .skip(rows.start)
+        {
             for (&b, s) in row.bodies.iter().zip(sums) {
-                if let Some(l) = out.get_mut(b as usize) {
-                    for a in 0..3 {
-                        l.force_lu[a] += 0.5 * s[a];
-                        l.torque_lu[a] += 0.5 * s[3 + a];
-                    }
+                out.push(f64::from(b));
+                out.extend_from_slice(s);
+            }
+        }
+    }
+
+    /// The loads of [`Lattice::body_loads`] from row sums as [`Lattice::row_exchange`] lists
+    /// them.
+    pub fn loads_from_row_exchange(&self, entries: &[f64]) -> Vec<BodyLoad> {
+        let mut out = vec![BodyLoad::default(); self.bodies.len()];
+        for e in entries.chunks_exact(8) {
+            if let Some(l) = out.get_mut(e[0] as usize) {
+                for a in 0..3 {
+                    l.force_lu[a] += 0.5 * e[1 + a];
+                    l.torque_lu[a] += 0.5 * e[4 + a];
                 }
             }
         }

@@ -31,7 +31,9 @@
 use std::ops::Range;
 
 use quicksand_lbm::guard::{first_unstable, Instability};
-use quicksand_lbm::{Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, Periods};
+use quicksand_lbm::{
+    BodyLoad, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, Periods,
+};
 
 use crate::comm::Comm;
 use crate::slabs::{SlabPartition, HALO_PLANES};
@@ -266,6 +268,24 @@ impl FluidSlab {
         Err(instability
             .error(self.lattice.steps(), [x, y, z], mach_limit)
             .into())
+    }
+
+    /// The bodies' mean force and torque per step over the last step pair (lattice units), as
+    /// `Lattice::body_loads` of the undivided lattice gives them, on every rank: each rank's
+    /// owned rows' sums gathered in the whole lattice's row order and added in that order.
+    /// Collective.
+    pub fn body_loads(&self, comm: &dyn Comm) -> Result<Vec<BodyLoad>, ParallelError> {
+        let ny = self.global.ny;
+        let first = self.halo[0] * ny;
+        let mut mine = Vec::new();
+        self.lattice
+            .row_exchange(first..first + self.owned.len() * ny, &mut mine);
+        let mut all = comm
+            .gather(0, &mine)?
+            .map(|parts| parts.concat())
+            .unwrap_or_default();
+        comm.broadcast(0, &mut all)?;
+        Ok(self.lattice.loads_from_row_exchange(&all))
     }
 
     /// Gathers the owned planes of every rank on `root`: there the complete state of the

@@ -218,6 +218,7 @@ fn moving_body_links_on_slabs_step_bit_for_bit_as_on_the_undivided_lattice() {
             for _ in 0..steps {
                 whole.step();
             }
+            let whole_loads = whole.body_loads();
             let whole = whole.snapshot();
             let radius = [2.6, 2.2, 2.4];
             for ranks in 1..=4 {
@@ -229,10 +230,27 @@ fn moving_body_links_on_slabs_step_bit_for_bit_as_on_the_undivided_lattice() {
                     for _ in 0..steps {
                         slab.step(comm).unwrap();
                     }
-                    slab.gather(comm, 0, &partition, (comm.rank() == 0).then_some(&global))
-                        .unwrap()
+                    let loads = slab.body_loads(comm).unwrap();
+                    let snap = slab
+                        .gather(comm, 0, &partition, (comm.rank() == 0).then_some(&global))
+                        .unwrap();
+                    (snap, loads)
                 });
-                let parts = results.into_iter().next().flatten().unwrap();
+                for (_, loads) in &results {
+                    assert_eq!(loads.len(), 3);
+                    for (a, b) in loads.iter().zip(&whole_loads) {
+                        let bits = |l: &quicksand_lbm::BodyLoad| {
+                            [l.force_lu, l.torque_lu]
+                                .concat()
+                                .iter()
+                                .map(|v| v.to_bits())
+                                .collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(a), bits(b), "{z_faces:?} {surface:?}, {ranks} ranks");
+                    }
+                    assert!(whole_loads.iter().all(|l| l.force_lu != [0.0; 3]));
+                }
+                let parts = results.into_iter().next().and_then(|r| r.0).unwrap();
                 let differ = parts
                     .populations
                     .iter()
