@@ -22,6 +22,8 @@ pub struct MapScratch {
     /// Storage index of each grain id.
     index_of_id: Vec<u32>,
     plane_grains: Vec<Vec<u32>>,
+    /// The planes 0..nz of [`map_grains`].
+    all_planes: Vec<usize>,
 }
 
 /// Fills `cover[c]` with the id of the grain covering node `c`, or [`NO_BODY`]. Parallel over
@@ -31,6 +33,23 @@ pub struct MapScratch {
 /// contact's overlap), from the claimant's sphere, with the same operations as the newcomer's:
 /// the result is that of keeping every node's depth, without its 8 bytes per cell.
 pub fn map_grains(grid: &Grid, grains: &Particles, cover: &mut [u32], scratch: &mut MapScratch) {
+    let mut planes = std::mem::take(&mut scratch.all_planes);
+    planes.clear();
+    planes.extend(0..grid.dims.nz);
+    map_grains_planes(grid, grains, &planes, cover, scratch);
+    scratch.all_planes = planes;
+}
+
+/// [`map_grains`] for the z-planes `planes` of the lattice only (a slab of it, halo planes
+/// included, in the slab's order): plane k of `cover` is plane `planes[k]` of the whole
+/// lattice, and each is computed with the same operations as there.
+pub fn map_grains_planes(
+    grid: &Grid,
+    grains: &Particles,
+    planes: &[usize],
+    cover: &mut [u32],
+    scratch: &mut MapScratch,
+) {
     let d = grid.dims;
     let dx = grid.units.dx_m;
     let plane = d.nx * d.ny;
@@ -67,11 +86,12 @@ pub fn map_grains(grid: &Grid, grains: &Particles, cover: &mut [u32], scratch: &
         let d2 = dxv * dxv + dy * dy + dz * dz;
         (d2 < r * r).then(|| r - d2.sqrt())
     };
+    let plane_grains = &scratch.plane_grains;
     cover
         .par_chunks_mut(plane)
-        .zip(scratch.plane_grains.par_iter())
-        .enumerate()
-        .for_each(|(k, (cov, list))| {
+        .zip(planes.par_iter())
+        .for_each(|(cov, &k)| {
+            let list = &plane_grains[k];
             cov.fill(NO_BODY);
             for &i in list {
                 let s = &spheres[i as usize];

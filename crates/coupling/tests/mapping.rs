@@ -2,7 +2,7 @@
 //! going to the grain it lies deepest in (ties to the lower id), minimum image on periodic axes.
 
 use glam::DVec3;
-use quicksand_coupling::mapping::{map_grains, MapScratch};
+use quicksand_coupling::mapping::{map_grains, map_grains_planes, MapScratch};
 use quicksand_coupling::Grid;
 use quicksand_dem::Particles;
 use quicksand_lbm::{Dims, NO_BODY};
@@ -150,5 +150,34 @@ fn overlapping_grains_across_seams_map_as_the_brute_force_oracle() {
             oracle,
             "periodic {periodic:?}, reversed"
         );
+    }
+}
+
+#[test]
+fn a_slab_of_planes_maps_as_those_planes_of_the_whole_lattice() {
+    for periodic in [[true, true, true], [true, true, false]] {
+        let g = grid(periodic);
+        let p = grains(40, 5, &g);
+        let whole = mapped(&g, &p, 2);
+        let plane = g.dims.nx * g.dims.ny;
+        // A slab with halo planes across the periodic seam (where z is periodic), and one in
+        // the middle; planes in the slab's own order.
+        let slabs: Vec<Vec<usize>> = if periodic[2] {
+            vec![vec![14, 15, 0, 1, 2, 3, 4], vec![5, 6, 7, 8, 9]]
+        } else {
+            vec![vec![0, 1, 2, 3], vec![5, 6, 7, 8, 9]]
+        };
+        for planes in slabs {
+            let mut cover = vec![0; planes.len() * plane];
+            map_grains_planes(&g, &p, &planes, &mut cover, &mut MapScratch::default());
+            for (k, &z) in planes.iter().enumerate() {
+                assert_eq!(
+                    cover[k * plane..(k + 1) * plane],
+                    whole[z * plane..(z + 1) * plane],
+                    "{periodic:?}: plane {z}"
+                );
+            }
+            assert!(cover.iter().any(|&c| c != NO_BODY));
+        }
     }
 }
