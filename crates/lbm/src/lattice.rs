@@ -77,6 +77,20 @@ pub enum CoverMass {
     KeepDensity,
 }
 
+/// Values per cell in the covering terms of [`Lattice::cover_cells_local`]: kind (0 covered,
+/// 1 refilled), body, mass, momentum to the body (3), lever arm (3).
+pub const COVER_TERM: usize = 9;
+
+/// The whole lattice's totals [`Lattice::finish_cover`] needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoverTotals {
+    /// Mass the moving-wall corrections injected over the last step pair
+    /// ([`Lattice::injected_mass`]).
+    pub injected_mass: f64,
+    /// Fluid cells after the covering (what the density shift spreads over).
+    pub fluid_cells: usize,
+}
+
 /// Geometry and physics of a lattice, all in lattice units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LatticeConfig {
@@ -531,6 +545,27 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         cover: &[u32],
         mass: CoverMass,
     ) -> Result<Vec<BodyLoad>, LbmError> {
+        let mut terms = Vec::new();
+        self.cover_cells_local(cover, 0..self.dims.cells(), &mut terms)?;
+        let totals = CoverTotals {
+            injected_mass: self.injected_mass(),
+            fluid_cells: self.fluid_cells(),
+        };
+        Ok(self.finish_cover(&terms, mass, totals))
+    }
+
+    /// The first half of [`Lattice::cover_cells_with`], for a slab of a larger lattice: applies
+    /// `cover` to every cell, refills the cells bodies leave, and appends to `terms` what the
+    /// cells of `counted` (linear indices: the slab's own cells, not its halos) add to the
+    /// covering balance, [`COVER_TERM`] values each, those of covered cells first, each group
+    /// in cell order. The terms of every slab, concatenated in the whole lattice's cell order,
+    /// are what [`Lattice::finish_cover`] sums.
+    pub fn cover_cells_local(
+        &mut self,
+        cover: &[u32],
+        counted: std::ops::Range<usize>,
+        terms: &mut Vec<f64>,
+    ) -> Result<(), LbmError> {
         let d = self.dims;
         if cover.len() != d.cells() {
             return Err(LbmError::InvalidParameter {
@@ -585,7 +620,6 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         }
         let periods = self.body_periods();
         let z_nodes = &self.z_nodes;
-        let mut loads = vec![BodyLoad::default(); nb];
         // (cell, body that left it) and (cell, body that now covers it).
         let mut uncovered = Vec::new();
         let mut covered = Vec::new();
@@ -614,7 +648,19 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
                 z_nodes.get(z).copied().unwrap_or(z as f64),
             ]
         };
-        let mut mass_change = 0.0;
+        let mut push = |kind: f64, b: u32, m: f64, f: [f64; 3], arm: [f64; 3]| {
+            terms.extend_from_slice(&[
+                kind,
+                f64::from(b),
+                m,
+                f[0],
+                f[1],
+                f[2],
+                arm[0],
+                arm[1],
+                arm[2],
+            ]);
+        };
         for &(c, b) in &covered {
             let f = self.populations(c);
             let mut j = [0.0; 3];
@@ -624,8 +670,9 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
                 }
             }
             let arm = periods.min_image(node(c), self.bodies[b as usize].centre_lu);
-            add_load(&mut loads[b as usize], j, arm);
-            mass_change += f.iter().sum::<f64>();
+            if counted.contains(&c) {
+                push(0.0, b, f.iter().sum::<f64>(), j, arm);
+            }
         }
         // Refill densities from the cells that are fluid both before and after this update.
         for &(c, _) in &covered {
@@ -647,8 +694,9 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             }
             let rho = if wsum > 0.0 { rsum / wsum } else { 1.0 };
             let (u, arm) = self.bodies[b as usize].surface_velocity(node(c), &periods);
-            add_load(&mut loads[b as usize], u.map(|v| -rho * v), arm);
-            mass_change -= rho;
+            if counted.contains(&c) {
+                push(1.0, b, rho, u.map(|v| -rho * v), arm);
+            }
             refill.push((rho, u));
         }
         for (&(c, _), &(rho, u)) in uncovered.iter().zip(&refill) {
@@ -668,25 +716,56 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             );
             self.plan_dirty = true;
         }
+        Ok(())
+    }
+
+    /// The second half of [`Lattice::cover_cells_with`]: sums the covering `terms` (of every
+    /// slab, in the whole lattice's cell order, as [`Lattice::cover_cells_local`] lists them)
+    /// into each body's momentum received and the mass balance, and returns the mass as a
+    /// uniform density shift over the `totals.fluid_cells` fluid cells of the whole lattice.
+    pub fn finish_cover(
+        &mut self,
+        terms: &[f64],
+        mass: CoverMass,
+        totals: CoverTotals,
+    ) -> Vec<BodyLoad> {
+        let mut loads = vec![BodyLoad::default(); self.bodies.len()];
+        let mut mass_change = 0.0;
+        let (mut covered, mut uncovered) = (0usize, 0usize);
+        // The covered cells' terms first, then the uncovered ones', each in cell order.
+        for kind in [0.0, 1.0] {
+            for t in terms.chunks_exact(COVER_TERM).filter(|t| t[0] == kind) {
+                let b = t[1] as usize;
+                if let Some(l) = loads.get_mut(b) {
+                    add_load(l, [t[3], t[4], t[5]], [t[6], t[7], t[8]]);
+                }
+                if kind == 0.0 {
+                    mass_change += t[2];
+                    covered += 1;
+                } else {
+                    mass_change -= t[2];
+                    uncovered += 1;
+                }
+            }
+        }
         let returned = match mass {
             CoverMass::Displace => 0.0,
-            CoverMass::Conserve => mass_change - self.injected_mass(),
+            CoverMass::Conserve => mass_change - totals.injected_mass,
             CoverMass::KeepDensity => {
-                let net = covered.len() as f64 - uncovered.len() as f64;
+                let net = covered as f64 - uncovered as f64;
                 self.covering_mass += net;
-                mass_change - net - self.injected_mass()
+                mass_change - net - totals.injected_mass
             }
         };
         if returned != 0.0 {
-            self.shift_density(returned);
+            self.shift_density(returned, totals.fluid_cells);
         }
-        Ok(loads)
+        loads
     }
 
     /// Adds `mass` (lattice units) to the fluid as a uniform density shift of every fluid cell,
     /// through the rest population (which is slot 0 in both AA parities).
-    fn shift_density(&mut self, mass: f64) {
-        let n = self.fluid_cells();
+    fn shift_density(&mut self, mass: f64, n: usize) {
         if n == 0 {
             return;
         }
@@ -845,12 +924,21 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         if self.steps == 0 {
             return 0.0;
         }
-        let per_row: Vec<f64> = self
-            .exchange
-            .iter()
-            .map(|sums| sums.iter().map(|s| s[6]).sum())
-            .collect();
+        let mut per_row = Vec::with_capacity(self.exchange.len());
+        self.row_injected_mass(0..self.dims.rows(), &mut per_row);
         pairwise_sum(&per_row)
+    }
+
+    /// The mass the moving-wall corrections of each of rows `rows` injected over the last step
+    /// pair, appended to `out` in row order: the rows of several slabs, concatenated in the
+    /// whole lattice's row order, have the pairwise sum [`Lattice::injected_mass`] of the
+    /// undivided lattice.
+    pub fn row_injected_mass(&self, rows: std::ops::Range<usize>, out: &mut Vec<f64>) {
+        out.extend(
+            self.exchange[rows]
+                .iter()
+                .map(|sums| sums.iter().map(|s| s[6]).sum::<f64>()),
+        );
     }
 
     /// Fluid mass (lattice units) that [`CoverMass::KeepDensity`] updates took out of the fluid

@@ -26,8 +26,8 @@ pub use boundary::{Dims, FaceBoundary, Link, FACE_NAMES};
 pub use collision::{Collision, Relaxation, MAGIC_POISEUILLE};
 pub use error::LbmError;
 pub use lattice::{
-    equilibrium, moments, CellMoments, CoverMass, Lattice, LatticeConfig, LatticeSnapshot,
-    SimdLevel,
+    equilibrium, moments, CellMoments, CoverMass, CoverTotals, Lattice, LatticeConfig,
+    LatticeSnapshot, SimdLevel, COVER_TERM,
 };
 pub use psm::PartialCells;
 pub use real::Real;

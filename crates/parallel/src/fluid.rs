@@ -31,8 +31,10 @@
 use std::ops::Range;
 
 use quicksand_lbm::guard::{first_unstable, Instability};
+use quicksand_lbm::lattice::pairwise_sum;
 use quicksand_lbm::{
-    BodyLoad, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15, LatticeSnapshot, Periods,
+    BodyLoad, CoverMass, CoverTotals, Dims, FaceBoundary, LatticeConfig, LatticeD3Q15,
+    LatticeSnapshot, Periods,
 };
 
 use crate::comm::Comm;
@@ -46,8 +48,12 @@ pub struct FluidSlab {
     lattice: LatticeD3Q15,
     global: Dims,
     owned: Range<usize>,
-    /// Halo planes below and above the owned ones (0 or [`HALO_PLANES`]).
+    /// Halo planes below and above the owned ones (0 or `width`).
     halo: [usize; 2],
+    /// Halo planes per shared side (the partition's).
+    width: usize,
+    /// The whole lattice's plane of each of the slab's planes.
+    planes: Vec<usize>,
     below: Option<usize>,
     above: Option<usize>,
     send: Vec<f64>,
@@ -74,7 +80,8 @@ impl FluidSlab {
         let d = global.dims;
         let owned = partition.owned(rank);
         let (below, above) = partition.neighbours(rank);
-        let halo = [below, above].map(|n| if n.is_some() { HALO_PLANES } else { 0 });
+        let h = partition.halo();
+        let halo = [below, above].map(|n| if n.is_some() { h } else { 0 });
         let nz = owned.len() + halo[0] + halo[1];
         let local = Dims { nz, ..d };
         let mut faces = global.faces;
@@ -134,12 +141,14 @@ impl FluidSlab {
             matches!(global.faces[2 * a], FaceBoundary::Periodic).then_some(d.extent(a) as f64)
         }));
         lattice.set_slab_geometry(&planes, periods)?;
-        let n = Q * plane * HALO_PLANES;
+        let n = Q * plane * h;
         Ok(Self {
             lattice,
             global: d,
             owned,
             halo,
+            width: h,
+            planes,
             below,
             above,
             send: Vec::with_capacity(n),
@@ -153,6 +162,16 @@ impl FluidSlab {
         global: &LatticeSnapshot<f64>,
         ranks: usize,
     ) -> Result<SlabPartition, ParallelError> {
+        Self::partition_with_halo(global, ranks, HALO_PLANES)
+    }
+
+    /// [`FluidSlab::partition`] for slabs with `halo` halo planes per shared side (e.g.
+    /// [`crate::slabs::MOVING_BODY_HALO_PLANES`] where bodies are re-mapped).
+    pub fn partition_with_halo(
+        global: &LatticeSnapshot<f64>,
+        ranks: usize,
+        halo: usize,
+    ) -> Result<SlabPartition, ParallelError> {
         let plane = global.dims.nx * global.dims.ny;
         let weight: Vec<usize> = global
             .flags
@@ -160,7 +179,7 @@ impl FluidSlab {
             .map(|p| p.iter().filter(|&&f| f == 0).count())
             .collect();
         let periodic = matches!(global.faces[4], FaceBoundary::Periodic);
-        SlabPartition::balanced(&weight, ranks, periodic)
+        SlabPartition::balanced_with_halo(&weight, ranks, periodic, halo)
     }
 
     /// The slab's own lattice, halos included.
@@ -177,6 +196,12 @@ impl FluidSlab {
     /// The z-planes of the whole lattice this rank owns.
     pub fn owned(&self) -> Range<usize> {
         self.owned.clone()
+    }
+
+    /// The whole lattice's z-plane of each of the slab's planes, halos included (a halo
+    /// across the periodic seam has the plane it copies).
+    pub fn planes(&self) -> &[usize] {
+        &self.planes
     }
 
     /// Time steps taken.
@@ -211,7 +236,7 @@ impl FluidSlab {
         self.send.clear();
         if self.above.is_some() {
             self.lattice
-                .copy_planes_out(first + n - HALO_PLANES..first + n, &mut self.send)?;
+                .copy_planes_out(first + n - self.width..first + n, &mut self.send)?;
         }
         comm.shift(self.above, &self.send, self.below, &mut self.recv)?;
         if self.below.is_some() {
@@ -221,7 +246,7 @@ impl FluidSlab {
         self.send.clear();
         if self.below.is_some() {
             self.lattice
-                .copy_planes_out(first..first + HALO_PLANES, &mut self.send)?;
+                .copy_planes_out(first..first + self.width, &mut self.send)?;
         }
         comm.shift(self.below, &self.send, self.above, &mut self.recv)?;
         if self.above.is_some() {
@@ -286,6 +311,55 @@ impl FluidSlab {
             .unwrap_or_default();
         comm.broadcast(0, &mut all)?;
         Ok(self.lattice.loads_from_row_exchange(&all))
+    }
+
+    /// `Lattice::cover_cells_with` of the undivided lattice, slab by slab: `cover` is the
+    /// body covering each of the slab's cells, halos included (e.g.
+    /// `quicksand_coupling::mapping::map_grains_planes` over [`FluidSlab::planes`]); every
+    /// rank applies it, the owned cells' covering terms, the moving walls' injected mass per
+    /// owned row and the owned fluid cells are gathered in the whole lattice's order, and every
+    /// rank sums them as the undivided lattice does. Returns each body's momentum received, on
+    /// every rank. Needs [`crate::slabs::MOVING_BODY_HALO_PLANES`] halo planes. Collective.
+    pub fn cover_cells(
+        &mut self,
+        comm: &dyn Comm,
+        cover: &[u32],
+        mass: CoverMass,
+    ) -> Result<Vec<BodyLoad>, ParallelError> {
+        let plane = self.global.nx * self.global.ny;
+        let first = self.halo[0] * plane;
+        let owned = first..first + self.owned.len() * plane;
+        let mut terms = Vec::new();
+        self.lattice
+            .cover_cells_local(cover, owned.clone(), &mut terms)?;
+        let all_terms = self.all_gather(comm, &terms)?;
+        let ny = self.global.ny;
+        let rows = self.halo[0] * ny..(self.halo[0] + self.owned.len()) * ny;
+        let mut injected = Vec::new();
+        if self.lattice.steps() > 0 {
+            self.lattice.row_injected_mass(rows, &mut injected);
+        }
+        let injected = self.all_gather(comm, &injected)?;
+        let fluid = self.lattice.flags()[owned]
+            .iter()
+            .filter(|&&f| f == 0)
+            .count();
+        let fluid = self.all_gather(comm, &[fluid as f64])?;
+        let totals = CoverTotals {
+            injected_mass: pairwise_sum(&injected),
+            fluid_cells: fluid.iter().map(|&n| n as usize).sum(),
+        };
+        Ok(self.lattice.finish_cover(&all_terms, mass, totals))
+    }
+
+    /// Every rank's `mine`, concatenated in rank order, on every rank. Collective.
+    fn all_gather(&self, comm: &dyn Comm, mine: &[f64]) -> Result<Vec<f64>, ParallelError> {
+        let mut all = comm
+            .gather(0, mine)?
+            .map(|parts| parts.concat())
+            .unwrap_or_default();
+        comm.broadcast(0, &mut all)?;
+        Ok(all)
     }
 
     /// Gathers the owned planes of every rank on `root`: there the complete state of the

@@ -17,6 +17,11 @@ use crate::ParallelError;
 /// two whole planes after every pair keeps every owned plane exact.
 pub const HALO_PLANES: usize = 2;
 
+/// Halo planes of a slab whose bodies are re-mapped every step pair: the cells a body
+/// uncovers are refilled from their neighbours' density, so a refill in the outermost halo
+/// plane is wrong too, and one more plane keeps every owned plane exact.
+pub const MOVING_BODY_HALO_PLANES: usize = 3;
+
 /// Which z-planes each rank owns.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlabPartition {
@@ -24,6 +29,8 @@ pub struct SlabPartition {
     cuts: Vec<usize>,
     /// Whether z is periodic (the first and the last slab are then neighbours).
     periodic: bool,
+    /// Halo planes per shared side, also the fewest planes a slab has.
+    halo: usize,
 }
 
 impl SlabPartition {
@@ -34,14 +41,26 @@ impl SlabPartition {
     /// planes it steps with them on each side it shares. A plane counts at least 1, so that
     /// solid planes are shared out too.
     pub fn balanced(weight: &[usize], ranks: usize, periodic: bool) -> Result<Self, ParallelError> {
+        Self::balanced_with_halo(weight, ranks, periodic, HALO_PLANES)
+    }
+
+    /// [`SlabPartition::balanced`] for slabs with `halo` (>= [`HALO_PLANES`]) halo planes per
+    /// shared side.
+    pub fn balanced_with_halo(
+        weight: &[usize],
+        ranks: usize,
+        periodic: bool,
+        halo: usize,
+    ) -> Result<Self, ParallelError> {
+        let h = halo.max(HALO_PLANES);
         let nz = weight.len();
         let ranks = ranks.max(1);
-        if nz < ranks * HALO_PLANES {
+        if nz < ranks * h {
             return Err(ParallelError::TooFewPlanes {
                 planes: nz,
                 ranks,
-                min: HALO_PLANES,
-                most: nz / HALO_PLANES,
+                min: h,
+                most: nz / h,
             });
         }
         let w: Vec<u64> = weight.iter().map(|&v| v.max(1) as u64).collect();
@@ -53,7 +72,7 @@ impl SlabPartition {
         let sum = |a: usize, b: usize| cum[b] - cum[a];
         // The halo planes below plane `a` and from plane `b` on (wrapped where periodic).
         let halo_below = |a: usize| -> u64 {
-            (1..=HALO_PLANES)
+            (1..=h)
                 .map(|k| {
                     if a >= k {
                         w[a - k]
@@ -66,7 +85,7 @@ impl SlabPartition {
                 .sum()
         };
         let halo_above = |b: usize| -> u64 {
-            (0..HALO_PLANES)
+            (0..h)
                 .map(|k| {
                     if b + k < nz {
                         w[b + k]
@@ -92,8 +111,8 @@ impl SlabPartition {
             let mut cuts = vec![0usize];
             for r in 0..ranks {
                 let a = cuts[r];
-                let last = nz - (ranks - 1 - r) * HALO_PLANES;
-                let mut b = a + HALO_PLANES;
+                let last = nz - (ranks - 1 - r) * h;
+                let mut b = a + h;
                 if b > last || work(r, a, b) > bound {
                     return None;
                 }
@@ -123,10 +142,14 @@ impl SlabPartition {
         let cuts = cuts_for(lo).ok_or(ParallelError::TooFewPlanes {
             planes: nz,
             ranks,
-            min: HALO_PLANES,
-            most: nz / HALO_PLANES,
+            min: h,
+            most: nz / h,
         })?;
-        Ok(Self { cuts, periodic })
+        Ok(Self {
+            cuts,
+            periodic,
+            halo: h,
+        })
     }
 
     /// Number of ranks.
@@ -158,6 +181,11 @@ impl SlabPartition {
     /// Whether z is periodic.
     pub fn periodic(&self) -> bool {
         self.periodic
+    }
+
+    /// Halo planes per shared side.
+    pub fn halo(&self) -> usize {
+        self.halo
     }
 }
 

@@ -265,3 +265,148 @@ fn moving_body_links_on_slabs_step_bit_for_bit_as_on_the_undivided_lattice() {
         }
     }
 }
+
+/// The body covering each cell of the planes `planes` of the lattice `d` (spheres about the
+/// motions' centres, minimum image where periodic; a later sphere wins an overlap).
+fn sphere_cover(
+    d: Dims,
+    planes: &[usize],
+    motion: &[quicksand_lbm::BodyMotion],
+    radius: &[f64],
+    periods: quicksand_lbm::Periods,
+) -> Vec<u32> {
+    let mut cover = vec![quicksand_lbm::NO_BODY; d.nx * d.ny * planes.len()];
+    for (k, &z) in planes.iter().enumerate() {
+        for y in 0..d.ny {
+            for x in 0..d.nx {
+                for (b, (m, r)) in motion.iter().zip(radius).enumerate() {
+                    let a = periods.min_image([x as f64, y as f64, z as f64], m.centre_lu);
+                    if a.iter().map(|v| v * v).sum::<f64>() < r * r {
+                        cover[x + d.nx * (y + d.ny * k)] = b as u32;
+                    }
+                }
+            }
+        }
+    }
+    cover
+}
+
+/// Halo planes of the slabs in [`bodies_re_mapped_every_pair_on_slabs_match_the_undivided_lattice_bit_for_bit`].
+const RE_MAPPED_HALO: usize = quicksand_parallel::slabs::MOVING_BODY_HALO_PLANES;
+
+#[test]
+fn bodies_re_mapped_every_pair_on_slabs_match_the_undivided_lattice_bit_for_bit() {
+    use quicksand_lbm::{BodySurface, CoverMass};
+    let walls = [
+        FaceBoundary::NoSlip,
+        FaceBoundary::Pressure { density_lu: 1.001 },
+    ];
+    let radius = [2.6, 2.2, 2.4];
+    let pairs = 8;
+    // Fast enough (0.08-0.1 cells per pair) that every pair covers and uncovers cells.
+    let speed = |b: usize| {
+        [
+            [0.04, -0.02, 0.05],
+            [-0.03, 0.01, -0.05],
+            [0.01, 0.02, 0.05],
+        ][b]
+    };
+    let motion_at = |start: &[quicksand_lbm::BodyMotion], pair: usize| {
+        start
+            .iter()
+            .enumerate()
+            .map(|(b, m)| quicksand_lbm::BodyMotion {
+                centre_lu: [0, 1, 2].map(|a| m.centre_lu[a] + 2.0 * pair as f64 * speed(b)[a]),
+                velocity_lu: speed(b),
+                omega_lu: m.omega_lu,
+            })
+            .collect::<Vec<_>>()
+    };
+    let bits = |l: &quicksand_lbm::BodyLoad| {
+        [l.force_lu, l.torque_lu]
+            .concat()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    for z_faces in [[FaceBoundary::Periodic; 2], walls] {
+        for surface in [BodySurface::HalfWay, BodySurface::Interpolated] {
+            let mut whole = with_bodies(z_faces, surface);
+            let global = whole.snapshot();
+            let start = whole.body_motion().to_vec();
+            let d = whole.dims();
+            let periods = whole.periods();
+            let all: Vec<usize> = (0..d.nz).collect();
+            let mut impulses = Vec::new();
+            let covering_before = whole.covering_mass();
+            for pair in 1..=pairs {
+                let motion = motion_at(&start, pair);
+                whole.set_body_motion(&motion);
+                let cover = sphere_cover(d, &all, &motion, &radius, periods);
+                impulses.push(
+                    whole
+                        .cover_cells_with(&cover, CoverMass::KeepDensity)
+                        .unwrap(),
+                );
+                whole.step();
+                whole.step();
+            }
+            assert!(impulses.iter().flatten().any(|l| l.force_lu != [0.0; 3]));
+            let whole_loads = whole.body_loads();
+            let whole_snap = whole.snapshot();
+            for ranks in 1..=4 {
+                let results = LocalRanks::run(ranks, |comm| {
+                    let partition =
+                        FluidSlab::partition_with_halo(&global, comm.size(), RE_MAPPED_HALO)
+                            .unwrap();
+                    let mut slab = FluidSlab::new(&global, &partition, comm.rank()).unwrap();
+                    slab.lattice_mut().set_body_radii(&radius);
+                    slab.lattice_mut().set_body_surface(surface);
+                    let mut got = Vec::new();
+                    for pair in 1..=pairs {
+                        let motion = motion_at(&start, pair);
+                        slab.lattice_mut().set_body_motion(&motion);
+                        let cover = sphere_cover(d, slab.planes(), &motion, &radius, periods);
+                        got.push(
+                            slab.cover_cells(comm, &cover, CoverMass::KeepDensity)
+                                .unwrap(),
+                        );
+                        slab.step(comm).unwrap();
+                        slab.step(comm).unwrap();
+                    }
+                    let loads = slab.body_loads(comm).unwrap();
+                    let covering = slab.lattice().covering_mass();
+                    let snap = slab
+                        .gather(comm, 0, &partition, (comm.rank() == 0).then_some(&global))
+                        .unwrap();
+                    (snap, loads, got, covering)
+                });
+                for (_, loads, got, covering) in &results {
+                    let what = format!("{z_faces:?} {surface:?}, {ranks} ranks");
+                    // Counted since the slab was cut (whole numbers: exact).
+                    let since = whole.covering_mass() - covering_before;
+                    assert_eq!(*covering, since, "{what}");
+                    for (a, b) in loads.iter().zip(&whole_loads) {
+                        assert_eq!(bits(a), bits(b), "loads: {what}");
+                    }
+                    for (p, (a, b)) in got.iter().zip(&impulses).enumerate() {
+                        for (x, y) in a.iter().zip(b) {
+                            assert_eq!(bits(x), bits(y), "impulse of pair {p}: {what}");
+                        }
+                    }
+                }
+                let parts = results.into_iter().next().and_then(|r| r.0).unwrap();
+                let differ = parts
+                    .populations
+                    .iter()
+                    .zip(&whole_snap.populations)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(
+                    differ, 0,
+                    "{z_faces:?} {surface:?}, {ranks} ranks: {differ} differ"
+                );
+            }
+        }
+    }
+}
