@@ -37,7 +37,11 @@
 //!   layers, absolute tolerance 0.1 (the issue's).
 //!
 //! A known failure (docs/validation.md): the specimen drains about 1.5 times faster than the
-//! c_v built from the permeameter and the drained modulus predicts.
+//! c_v built from the permeameter and the drained modulus predicts. Measured (docs/soil.md,
+//! section 9), the specimen's permeability is not uniform. The loose layer under the platen
+//! has 6-8 times the bulk k, and the grains without contacts float in the consolidation (the
+//! permeameter fixes them). Biot's equation with the free-grain permeameter's k(z) reproduces
+//! the layers within 0.065 of u_0; Terzaghi's uniform series cannot.
 
 use quicksand_dem::{ContactLaw, Material};
 use quicksand_scenario::{Scenario, DEFAULT_SCENARIO};
