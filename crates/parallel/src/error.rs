@@ -39,4 +39,10 @@ pub enum ParallelError {
         /// Whether its z axis is periodic.
         periodic: bool,
     },
+    /// The model holds what is not decomposed yet.
+    #[error("{what} do not run on several ranks yet")]
+    NotDecomposed {
+        /// What is not decomposed.
+        what: &'static str,
+    },
 }

@@ -54,6 +54,8 @@ pub struct FluidSlab {
     width: usize,
     /// The whole lattice's plane of each of the slab's planes.
     planes: Vec<usize>,
+    /// Fluid cells of the whole lattice (as of the last covering).
+    fluid_total: usize,
     below: Option<usize>,
     above: Option<usize>,
     send: Vec<f64>,
@@ -149,6 +151,7 @@ impl FluidSlab {
             halo,
             width: h,
             planes,
+            fluid_total: global.flags.iter().filter(|&&f| f == 0).count(),
             below,
             above,
             send: Vec::with_capacity(n),
@@ -202,6 +205,12 @@ impl FluidSlab {
     /// across the periodic seam has the plane it copies).
     pub fn planes(&self) -> &[usize] {
         &self.planes
+    }
+
+    /// Fluid cells of the whole lattice, as of the last [`FluidSlab::cover_cells`] (what
+    /// `Lattice::fluid_cells` of the undivided lattice says).
+    pub fn fluid_cells(&self) -> usize {
+        self.fluid_total
     }
 
     /// Time steps taken.
@@ -349,6 +358,7 @@ impl FluidSlab {
             injected_mass: pairwise_sum(&injected),
             fluid_cells: fluid.iter().map(|&n| n as usize).sum(),
         };
+        self.fluid_total = totals.fluid_cells;
         Ok(self.lattice.finish_cover(&all_terms, mass, totals))
     }
 

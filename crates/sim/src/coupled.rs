@@ -41,6 +41,9 @@ pub enum CoupledError {
     /// The grain solver refused a parameter.
     #[error(transparent)]
     Grains(#[from] DemError),
+    /// The run on several ranks failed (decomposition, communication).
+    #[error(transparent)]
+    Parallel(#[from] quicksand_parallel::ParallelError),
 }
 
 /// Fluid steps per coupled step (one AA pair).
@@ -201,30 +204,13 @@ impl CoupledModel {
         }
         let t2 = std::time::Instant::now();
         self.loads = self.mex.loads(&self.lattice);
-        let rho_f = self.mex.grid().units.density_kg_m3;
-        let g = self.grains.config().gravity_m_s2;
-        let buoyancy = self.settings.buoyancy;
-        let a_base = self.base_acceleration_m_s2;
-        let lubrication = self
-            .settings
-            .lubrication
-            .map(|l| l.forces(&self.grains, self.mex.grid().units.dx_m));
-        let p = self.grains.particles_mut();
-        for i in 0..p.len() {
-            let l = self.loads[p.id[i] as usize];
-            let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius_m[i].powi(3);
-            let b = if buoyancy {
-                -rho_f * volume * g
-            } else {
-                DVec3::ZERO
-            };
-            let close = lubrication
-                .as_ref()
-                .and_then(|f| f.get(p.id[i] as usize))
-                .map_or(DVec3::ZERO, |f| f.force_n);
-            p.external_force_n[i] = l.force_n + b + close - p.mass_kg[i] * a_base;
-            p.external_torque_n_m[i] = l.torque_n_m;
-        }
+        apply_loads(
+            &mut self.grains,
+            &self.loads,
+            &self.settings,
+            self.mex.grid().units,
+            self.base_acceleration_m_s2,
+        );
         let t3 = std::time::Instant::now();
         self.grains.run(self.sub_steps);
         let t4 = std::time::Instant::now();
@@ -232,6 +218,11 @@ impl CoupledModel {
         self.times.fluid_s += (t2 - t1).as_secs_f64();
         self.times.grains_s += (t4 - t3).as_secs_f64();
         Ok(())
+    }
+
+    /// The fluid's body-force density set by [`Self::set_fluid_body_force_n_m3`] (N/m^3).
+    pub fn fluid_body_force_n_m3(&self) -> DVec3 {
+        self.fluid_body_force_n_m3
     }
 
     /// Wall-clock time spent in the parts of the step so far.
@@ -331,5 +322,36 @@ impl CoupledModel {
     /// Total fluid mass relative to its value at construction, minus one.
     pub fn relative_mass_change(&self) -> f64 {
         self.lattice.total_mass() / self.initial_mass - 1.0
+    }
+}
+
+/// Sets every grain's external load for the DEM sub-steps of a coupled step: the hydrodynamic
+/// load `loads` (by id), buoyancy -rho_f V g where the settings ask for it, the lubrication
+/// correction of close contacts, and the base frame's inertial force -m a_base.
+pub(crate) fn apply_loads(
+    grains: &mut System,
+    loads: &[HydroLoad],
+    settings: &CoupledSettings,
+    units: LatticeUnits,
+    a_base: DVec3,
+) {
+    let rho_f = units.density_kg_m3;
+    let g = grains.config().gravity_m_s2;
+    let lubrication = settings.lubrication.map(|l| l.forces(grains, units.dx_m));
+    let p = grains.particles_mut();
+    for i in 0..p.len() {
+        let l = loads[p.id[i] as usize];
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius_m[i].powi(3);
+        let b = if settings.buoyancy {
+            -rho_f * volume * g
+        } else {
+            DVec3::ZERO
+        };
+        let close = lubrication
+            .as_ref()
+            .and_then(|f| f.get(p.id[i] as usize))
+            .map_or(DVec3::ZERO, |f| f.force_n);
+        p.external_force_n[i] = l.force_n + b + close - p.mass_kg[i] * a_base;
+        p.external_torque_n_m[i] = l.torque_n_m;
     }
 }

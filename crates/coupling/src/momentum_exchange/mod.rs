@@ -26,7 +26,7 @@ use quicksand_lbm::{
     BodyLoad, BodyMotion, BodySurface, CoverMass, Lattice, Real, Stencil, NO_BODY,
 };
 
-use crate::mapping::{map_grains, MapScratch};
+use crate::mapping::{map_grains, map_grains_planes, MapScratch};
 use crate::{CouplingError, Grid};
 
 mod snapshot;
@@ -130,6 +130,49 @@ impl MomentumExchange {
         grains: &Particles,
         mass: CoverMass,
     ) -> Result<(), CouplingError> {
+        self.set_kinematics(lattice, grains)?;
+        map_grains(&self.grid, grains, &mut self.cover, &mut self.scratch);
+        self.impulse = lattice.cover_cells_with(&self.cover, mass)?;
+        Ok(())
+    }
+
+    /// [`MomentumExchange::prepare`] for a slab of the lattice, up to the covering: sets the
+    /// grains' kinematics on the slab's lattice (`lattice`, whose bodies' geometry is in the
+    /// whole lattice's node coordinates, `quicksand_lbm::Lattice::set_slab_geometry`) and
+    /// maps the nodes of its planes, the whole lattice's planes `planes`, into
+    /// [`MomentumExchange::cover`]. The caller covers them (on every slab together) and hands
+    /// the grains' momentum received to [`MomentumExchange::set_impulse`].
+    pub fn map_planes<T: Real, S: Stencil<Q>, const Q: usize>(
+        &mut self,
+        lattice: &mut Lattice<T, S, Q>,
+        grains: &Particles,
+        planes: &[usize],
+    ) -> Result<(), CouplingError> {
+        self.set_kinematics(lattice, grains)?;
+        let d = self.grid.dims;
+        self.cover.resize(planes.len() * d.nx * d.ny, NO_BODY);
+        map_grains_planes(
+            &self.grid,
+            grains,
+            planes,
+            &mut self.cover,
+            &mut self.scratch,
+        );
+        Ok(())
+    }
+
+    /// The momentum (lattice units) each grain received from the nodes it covered and refilled
+    /// at the last mapping, where the caller covered them ([`MomentumExchange::map_planes`]).
+    pub fn set_impulse(&mut self, impulse: Vec<BodyLoad>) {
+        self.impulse = impulse;
+    }
+
+    /// Grain kinematics, radii and surface rule onto the lattice.
+    fn set_kinematics<T: Real, S: Stencil<Q>, const Q: usize>(
+        &mut self,
+        lattice: &mut Lattice<T, S, Q>,
+        grains: &Particles,
+    ) -> Result<(), CouplingError> {
         self.grid.body_motions(
             grains,
             self.min_radius_cells,
@@ -144,8 +187,6 @@ impl MomentumExchange {
         }
         lattice.set_body_radii(&self.radius_lu);
         lattice.set_body_surface(self.surface);
-        map_grains(&self.grid, grains, &mut self.cover, &mut self.scratch);
-        self.impulse = lattice.cover_cells_with(&self.cover, mass)?;
         Ok(())
     }
 
@@ -155,11 +196,15 @@ impl MomentumExchange {
         &self,
         lattice: &Lattice<T, S, Q>,
     ) -> Vec<HydroLoad> {
+        self.loads_from(&lattice.body_loads())
+    }
+
+    /// [`MomentumExchange::loads`] from the lattice's body loads `body` (lattice units, as
+    /// `quicksand_lbm::Lattice::body_loads` gives them, or gathered from slabs).
+    pub fn loads_from(&self, body: &[BodyLoad]) -> Vec<HydroLoad> {
         let u = self.grid.units;
         let per_step = if self.cover_impulse { 0.5 } else { 0.0 };
-        lattice
-            .body_loads()
-            .iter()
+        body.iter()
             .enumerate()
             .map(|(b, l)| {
                 let imp = self.impulse.get(b).copied().unwrap_or_default();
