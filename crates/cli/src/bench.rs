@@ -159,7 +159,7 @@ fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     b.build().context("cannot start the thread pool")
 }
 
-pub fn bench(what: BenchCommand) -> Result<ExitCode> {
+pub fn bench(what: BenchCommand, comm: &dyn quicksand_parallel::Comm) -> Result<ExitCode> {
     match what {
         BenchCommand::Lbm {
             n,
@@ -358,6 +358,31 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                     Surface::Interpolated => quicksand_lbm::BodySurface::Interpolated,
                 },
             };
+            if comm.size() > 1 {
+                let r = quicksand_sim::bench::run_coupled_bench_on_ranks(comm, &opts)?;
+                if let Some(r) = r {
+                    println!(
+                        "coupled {} grains, {}x{}x{} cells, {} ranks x {} threads, {} fluid \
+                         steps on z-slabs: {:.1} MLUPS; rank stepping times {:.2?} s; grains \
+                         checksum {}",
+                        r.particles,
+                        r.cells[0],
+                        r.cells[1],
+                        r.cells[2],
+                        r.ranks,
+                        r.threads,
+                        r.steps,
+                        r.mlups,
+                        r.rank_s,
+                        r.grains_checksum
+                    );
+                    if let Some(p) = json {
+                        std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                            .with_context(|| format!("cannot write {}", p.display()))?;
+                    }
+                }
+                return Ok(ExitCode::SUCCESS);
+            }
             let r = pool.install(|| run_coupled_bench(&opts))?;
             let parts = r.coupled_parts_s;
             let total = (parts.fluid_s + parts.coupling_s + parts.grains_s).max(f64::MIN_POSITIVE);
@@ -365,7 +390,7 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                 "coupled {} grains, {}x{}x{} cells (solid fraction {:.3}), {} threads, {} fluid \
                  steps, {} DEM sub-steps per 2 fluid steps: {:.1} MLUPS coupled, {:.1} MLUPS \
                  fluid only ({:.2}x), {:.2} M grain-steps/s; coupled time {:.0} % fluid steps, \
-                 {:.0} % coupling, {:.0} % DEM",
+                 {:.0} % coupling, {:.0} % DEM; grains checksum {}",
                 r.particles,
                 r.cells[0],
                 r.cells[1],
@@ -381,6 +406,7 @@ pub fn bench(what: BenchCommand) -> Result<ExitCode> {
                 100.0 * r.coupled_parts_s.fluid_s / total,
                 100.0 * r.coupled_parts_s.coupling_s / total,
                 100.0 * r.coupled_parts_s.grains_s / total,
+                r.grains_checksum,
             );
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&r)?)

@@ -151,11 +151,21 @@ fn main() -> ExitCode {
     if comm.rank() == 0 {
         log::init(verbosity);
     }
-    if comm.size() > 1 && !matches!(cli.command, Command::Run { .. }) {
+    let on_ranks = matches!(cli.command, Command::Run { .. })
+        || matches!(
+            cli.command,
+            Command::Bench {
+                what: bench::BenchCommand::Coupled {
+                    case: bench::CoupledCase::PackedBed,
+                    ..
+                }
+            }
+        );
+    if comm.size() > 1 && !on_ranks {
         if comm.rank() == 0 {
             tracing::error!(
-                "only `quicksand run` runs on several ranks; start the other commands without \
-                 mpirun"
+                "only `quicksand run` and `quicksand bench coupled` (the packed bed) run on \
+                 several ranks; start the other commands without mpirun"
             );
         }
         return ExitCode::from(check::EXIT_INVALID);
@@ -200,7 +210,7 @@ fn main() -> ExitCode {
             list,
             long,
         } => validate::validate(cases, json, markdown, list, long),
-        Command::Bench { what } => bench::bench(what),
+        Command::Bench { what } => bench::bench(what, comm),
     };
     let code = match result {
         Ok(code) => code,

@@ -154,3 +154,28 @@ fn too_many_ranks_stop_every_rank_with_one_message() {
         "{err}"
     );
 }
+
+/// The "grains checksum" of a `bench coupled` line.
+fn checksum(o: &Output) -> String {
+    let text = String::from_utf8_lossy(&o.stdout);
+    text.split("grains checksum ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no checksum in {text}"))
+        .to_string()
+}
+
+#[test]
+fn the_coupled_step_on_two_and_three_ranks_moves_the_grains_as_on_one() {
+    // 200 settled grains saturated: one coupled step whole, then 10 fluid steps on z-slabs
+    // with the grains replicated (sim::CoupledSlab).
+    let args = ["bench", "coupled", "--steps", "10", "--particles", "200"];
+    let one = run(None, &args);
+    ok(&one, "one rank");
+    for n in [2, 3] {
+        let o = run(Some(n), &args);
+        ok(&o, &format!("{n} ranks"));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("{n} ranks")));
+        assert_eq!(checksum(&o), checksum(&one), "{n} ranks");
+    }
+}

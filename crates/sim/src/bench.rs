@@ -73,6 +73,90 @@ pub struct CoupledBenchReport {
     /// their moving-body links, the coupling outside them (mapping, covering, loads) and the DEM
     /// sub-steps.
     pub coupled_parts_s: crate::coupled::StepTimes,
+    /// FNV-1a hash of the grains' positions and velocities (their bits, by id) after the
+    /// timed steps: equal between runs whose grains ended bit for bit alike (e.g. on one rank
+    /// and on several, `run_coupled_bench_on_ranks`).
+    pub grains_checksum: String,
+}
+
+/// What `mpirun -np N quicksand bench coupled` reports (rank 0).
+#[derive(Debug, Clone, Serialize)]
+pub struct RanksBenchReport {
+    /// Always `"coupled_ranks"`.
+    pub kind: &'static str,
+    /// Ranks.
+    pub ranks: usize,
+    /// Worker threads per rank.
+    pub threads: usize,
+    /// Grains.
+    pub particles: usize,
+    /// Lattice extent.
+    pub cells: [usize; 3],
+    /// Fluid steps timed.
+    pub steps: u64,
+    /// Coupled step on the slabs: million cell updates per second over all cells.
+    pub mlups: f64,
+    /// Each rank's stepping time (s), in rank order.
+    pub rank_s: Vec<f64>,
+    /// As [`CoupledBenchReport::grains_checksum`].
+    pub grains_checksum: String,
+}
+
+/// FNV-1a over the bits of every grain's position and velocity, in id order.
+pub fn grains_checksum(grains: &System) -> String {
+    let p = grains.particles();
+    let idx = p.index_of_id();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &i in &idx {
+        for v in [p.position_m[i], p.velocity_m_s[i]] {
+            for x in v.to_array() {
+                for b in x.to_bits().to_le_bytes() {
+                    h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The benchmark's coupled step on the ranks of `comm`: the model built alike on every rank,
+/// one coupled step whole (the warm-up of [`run_coupled_bench`]), then cut into slabs
+/// ([`crate::CoupledSlab`]) and `steps` fluid steps timed on them. The report on rank 0, `None`
+/// elsewhere. Collective.
+pub fn run_coupled_bench_on_ranks(
+    comm: &dyn quicksand_parallel::Comm,
+    opts: &CoupledBenchOptions,
+) -> Result<Option<RanksBenchReport>, CoupledError> {
+    let mut model = bench_model(opts)?;
+    let pairs = opts.steps.div_ceil(2).max(1);
+    model.step()?;
+    let mut part = crate::CoupledSlab::new(&model, comm.size(), comm.rank())?;
+    let dims = model.lattice().dims();
+    let particles = model.grains().particles().len();
+    drop(model);
+    let t0 = Instant::now();
+    for _ in 0..pairs {
+        part.step(comm)?;
+    }
+    let mine = t0.elapsed().as_secs_f64();
+    let times = comm
+        .gather(0, &[mine])
+        .map_err(quicksand_parallel::ParallelError::from)?;
+    Ok(times.map(|t| {
+        let rank_s: Vec<f64> = t.into_iter().flatten().collect();
+        let slowest = rank_s.iter().copied().fold(0.0, f64::max);
+        RanksBenchReport {
+            kind: "coupled_ranks",
+            ranks: comm.size(),
+            threads: rayon::current_num_threads(),
+            particles,
+            cells: [dims.nx, dims.ny, dims.nz],
+            steps: 2 * pairs,
+            mlups: dims.cells() as f64 * (2 * pairs) as f64 / slowest / 1e6,
+            rank_s,
+            grains_checksum: grains_checksum(part.grains()),
+        }
+    }))
 }
 
 /// Builds the benchmark's coupled model.
@@ -191,5 +275,6 @@ pub fn run_coupled_bench(opts: &CoupledBenchOptions) -> Result<CoupledBenchRepor
         ratio: mlups / fluid_only_mlups,
         grain_steps_per_s: (np * model.sub_steps()) as f64 * pairs as f64 / coupled_s,
         coupled_parts_s,
+        grains_checksum: grains_checksum(model.grains()),
     })
 }
