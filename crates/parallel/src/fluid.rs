@@ -218,6 +218,27 @@ impl FluidSlab {
         self.lattice.steps()
     }
 
+    /// The slab's own cells (linear indices of its lattice, halos excluded).
+    pub fn owned_cells(&self) -> Range<usize> {
+        let plane = self.global.nx * self.global.ny;
+        let first = self.halo[0] * plane;
+        first..first + self.owned.len() * plane
+    }
+
+    /// Gathers per-cell values `values` (one per cell of the slab's lattice) of the owned
+    /// cells of every rank on `root`, in the whole lattice's cell order; `None` elsewhere.
+    /// Collective.
+    pub fn gather_cells(
+        &self,
+        comm: &dyn Comm,
+        root: usize,
+        values: &[f64],
+    ) -> Result<Option<Vec<f64>>, ParallelError> {
+        Ok(comm
+            .gather(root, &values[self.owned_cells()])?
+            .map(|parts| parts.concat()))
+    }
+
     /// Fluid cells of the owned planes.
     pub fn owned_fluid_cells(&self) -> usize {
         let plane = self.global.nx * self.global.ny;
@@ -387,10 +408,35 @@ impl FluidSlab {
         let mut mine = Vec::new();
         self.lattice
             .copy_planes_out(first..first + self.owned.len(), &mut mine)?;
-        let Some(parts) = comm.gather(root, &mine)? else {
-            return Ok(None);
-        };
-        let Some(template) = template else {
+        // The geometry that moving bodies change: flags and owners per cell, and each row's
+        // momentum slots (count, then body and 7 sums per slot).
+        let cells = self.owned_cells();
+        let flags: Vec<f64> = self.lattice.flags()[cells.clone()]
+            .iter()
+            .map(|&f| f64::from(f))
+            .collect();
+        let owners: Vec<f64> = self.lattice.owners()[cells]
+            .iter()
+            .map(|&o| f64::from(o))
+            .collect();
+        let ny = self.global.ny;
+        let (bodies, sums) = self
+            .lattice
+            .exchange_state(first * ny..(first + self.owned.len()) * ny);
+        let mut rows = Vec::new();
+        for (b, s) in bodies.iter().zip(&sums) {
+            rows.push(b.len() as f64);
+            rows.push(s.len() as f64);
+            rows.extend(b.iter().map(|&v| f64::from(v)));
+            rows.extend(s.iter().flatten());
+        }
+        let parts = comm.gather(root, &mine)?;
+        let flags = comm.gather(root, &flags)?;
+        let owners = comm.gather(root, &owners)?;
+        let rows = comm.gather(root, &rows)?;
+        let (Some(parts), Some(flags), Some(owners), Some(rows), Some(template)) =
+            (parts, flags, owners, rows, template)
+        else {
             return Ok(None);
         };
         let plane = self.global.nx * self.global.ny;
@@ -413,10 +459,32 @@ impl FluidSlab {
                 populations[a..a + len].copy_from_slice(&part[i * len..(i + 1) * len]);
             }
         }
+        let (mut exchange_bodies, mut exchange) = (Vec::new(), Vec::new());
+        for part in &rows {
+            let mut k = 0;
+            while k + 1 < part.len() {
+                let (nb, ns) = (part[k] as usize, part[k + 1] as usize);
+                k += 2;
+                exchange_bodies.push(part[k..k + nb].iter().map(|&v| v as u32).collect());
+                k += nb;
+                exchange.push(
+                    part[k..k + 7 * ns]
+                        .chunks_exact(7)
+                        .map(|c| std::array::from_fn(|a| c[a]))
+                        .collect(),
+                );
+                k += 7 * ns;
+            }
+        }
         Ok(Some(LatticeSnapshot {
             steps: self.lattice.steps(),
             swapped: self.lattice.steps() % 2 == 1,
             populations,
+            flags: flags.concat().into_iter().map(|f| f as u8).collect(),
+            owners: owners.concat().into_iter().map(|o| o as u32).collect(),
+            body_motion: self.lattice.body_motion().to_vec(),
+            exchange_bodies,
+            exchange,
             ..template.clone()
         }))
     }

@@ -20,7 +20,10 @@ use quicksand_parallel::slabs::MOVING_BODY_HALO_PLANES;
 use quicksand_parallel::{Comm, FluidSlab, ParallelError, SlabPartition};
 
 use crate::coupled::apply_loads;
-use crate::{CoupledError, CoupledModel, CoupledSettings, Coupler, FLUID_STEPS_PER_COUPLING};
+use crate::{
+    CoupledError, CoupledModel, CoupledSettings, CoupledSnapshot, Coupler, StepTimes,
+    FLUID_STEPS_PER_COUPLING,
+};
 
 /// One rank's part of a coupled model: its slab of the lattice and all the grains.
 pub struct CoupledSlab {
@@ -33,6 +36,7 @@ pub struct CoupledSlab {
     loads: Vec<HydroLoad>,
     fluid_body_force_n_m3: DVec3,
     base_acceleration_m_s2: DVec3,
+    times: StepTimes,
 }
 
 impl CoupledSlab {
@@ -63,11 +67,13 @@ impl CoupledSlab {
             loads: model.hydro_loads().to_vec(),
             fluid_body_force_n_m3: model.fluid_body_force_n_m3(),
             base_acceleration_m_s2: model.base_acceleration_m_s2(),
+            times: StepTimes::default(),
         })
     }
 
     /// [`CoupledModel::step`] on every rank. Collective.
     pub fn step(&mut self, comm: &dyn Comm) -> Result<(), CoupledError> {
+        let t0 = std::time::Instant::now();
         let mut withheld = [0.0; 3];
         if self.slab.steps() > 0 {
             let planes = self.slab.planes().to_vec();
@@ -87,6 +93,7 @@ impl CoupledSlab {
                 .lattice_mut()
                 .set_body_force([0, 1, 2].map(|a| f[a] + withheld[a] / per_cell));
         }
+        let t1 = std::time::Instant::now();
         for _ in 0..FLUID_STEPS_PER_COUPLING {
             self.slab.step(comm)?;
             if self.slab.steps() % self.settings.guard_every.max(1) == 0 {
@@ -100,6 +107,7 @@ impl CoupledSlab {
                 .lattice_mut()
                 .set_body_force(f.to_array().map(|v| u.force_density_lu(v)));
         }
+        let t2 = std::time::Instant::now();
         let body = self.slab.body_loads(comm)?;
         self.loads = self.mex.loads_from(&body);
         apply_loads(
@@ -109,8 +117,51 @@ impl CoupledSlab {
             self.mex.grid().units,
             self.base_acceleration_m_s2,
         );
+        let t3 = std::time::Instant::now();
         self.grains.run(self.sub_steps);
+        let t4 = std::time::Instant::now();
+        self.times.coupling_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
+        self.times.fluid_s += (t2 - t1).as_secs_f64();
+        self.times.grains_s += (t4 - t3).as_secs_f64();
         Ok(())
+    }
+
+    /// Wall-clock time this rank spent in the parts of the step so far (as
+    /// [`CoupledModel::step_times`]).
+    pub fn step_times(&self) -> StepTimes {
+        self.times
+    }
+
+    /// The whole model's complete state gathered on `root` (`None` elsewhere): the lattice
+    /// and the covering map from every rank's planes, the grains, loads and coupling
+    /// kinematics this rank holds as every rank does; `template` is the whole model's
+    /// snapshot the parts were made from (geometry, physics, initial mass). What
+    /// [`CoupledModel::snapshot`] of the model stepped whole gives at this step, so that
+    /// outputs and checkpoints are written from it. Collective.
+    pub fn gather_snapshot(
+        &self,
+        comm: &dyn Comm,
+        root: usize,
+        template: Option<&CoupledSnapshot>,
+    ) -> Result<Option<CoupledSnapshot>, CoupledError> {
+        let lattice =
+            self.slab
+                .gather(comm, root, &self.partition, template.map(|t| &t.lattice))?;
+        let cover: Vec<f64> = self.mex.cover().iter().map(|&c| f64::from(c)).collect();
+        let cover = self.slab.gather_cells(comm, root, &cover)?;
+        let (Some(lattice), Some(cover), Some(t)) = (lattice, cover, template) else {
+            return Ok(None);
+        };
+        let mut coupling = self.mex.snapshot();
+        coupling.cover = cover.into_iter().map(|c| c as u32).collect();
+        Ok(Some(CoupledSnapshot {
+            lattice,
+            grains: self.grains.snapshot(),
+            coupling,
+            sub_steps: self.sub_steps as u64,
+            loads: self.loads.clone(),
+            initial_mass: t.initial_mass,
+        }))
     }
 
     /// The grains (the same on every rank).

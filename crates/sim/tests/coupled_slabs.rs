@@ -28,7 +28,6 @@ fn a_coupled_model_on_slabs_steps_bit_for_bit_as_the_whole_model() {
         for _ in 0..3 {
             start.step().unwrap();
         }
-        let template = start.lattice().snapshot();
         let z0: Vec<f64> = whole
             .grains()
             .particles()
@@ -59,6 +58,8 @@ fn a_coupled_model_on_slabs_steps_bit_for_bit_as_the_whole_model() {
             .collect();
         assert!(whole_loads.iter().any(|&v| v != 0.0));
         let whole_pops = whole.lattice().snapshot().populations;
+        let whole_snap = format!("{:?}", whole.snapshot());
+        let template = start.snapshot();
         for ranks in 1..=3 {
             let results = LocalRanks::run(ranks, |comm| {
                 let mut part = CoupledSlab::new(&start, comm.size(), comm.rank()).unwrap();
@@ -71,11 +72,20 @@ fn a_coupled_model_on_slabs_steps_bit_for_bit_as_the_whole_model() {
                     .flat_map(|l| [l.force_n.to_array(), l.torque_n_m.to_array()].concat())
                     .collect();
                 let lattice = part
-                    .gather_lattice(comm, 0, (comm.rank() == 0).then_some(&template))
+                    .gather_lattice(comm, 0, (comm.rank() == 0).then_some(&template.lattice))
                     .unwrap();
-                (part.grains().snapshot(), loads, lattice)
+                let snap = part
+                    .gather_snapshot(comm, 0, (comm.rank() == 0).then_some(&template))
+                    .unwrap()
+                    .map(|s| format!("{s:?}"));
+                (part.grains().snapshot(), loads, lattice, snap)
             });
-            for (r, (grains, loads, _)) in results.iter().enumerate() {
+            // The whole model's complete state, as a checkpoint would hold it.
+            assert!(
+                results[0].3.as_ref() == Some(&whole_snap),
+                "{surface:?}, {ranks} ranks"
+            );
+            for (r, (grains, loads, _, _)) in results.iter().enumerate() {
                 let what = format!("{surface:?}, {ranks} ranks, rank {r}");
                 assert!(*grains == whole_grains, "grains differ: {what}");
                 assert_eq!(bits(loads), bits(&whole_loads), "loads differ: {what}");

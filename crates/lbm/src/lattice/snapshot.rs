@@ -69,12 +69,7 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             let base = i * self.stride;
             populations.extend((0..cells).map(|c| p[base + self.layout.of(c)]));
         }
-        let rows = self.dims.rows();
-        let exchange_bodies = if self.plan.rows.len() == rows {
-            self.plan.rows.iter().map(|r| r.bodies.clone()).collect()
-        } else {
-            vec![Vec::new(); rows]
-        };
+        let (exchange_bodies, exchange) = self.exchange_state(0..self.dims.rows());
         LatticeSnapshot {
             dims: self.dims,
             q: Q,
@@ -89,8 +84,26 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
             owners: self.owner.clone(),
             body_motion: self.bodies.clone(),
             exchange_bodies,
-            exchange: self.exchange.clone(),
+            exchange,
         }
+    }
+
+    /// The bodies each of rows `rows` exchanged momentum with in its last odd step, and its
+    /// sums per body slot (the snapshot's `exchange_bodies` and `exchange` of those rows).
+    #[allow(clippy::type_complexity)]
+    pub fn exchange_state(
+        &self,
+        rows: std::ops::Range<usize>,
+    ) -> (Vec<Vec<u32>>, Vec<Vec<[f64; 7]>>) {
+        let bodies = if self.plan.rows.len() == self.dims.rows() {
+            self.plan.rows[rows.clone()]
+                .iter()
+                .map(|r| r.bodies.clone())
+                .collect()
+        } else {
+            vec![Vec::new(); rows.len()]
+        };
+        (bodies, self.exchange[rows].to_vec())
     }
 
     /// Replaces the state of this lattice by `snap`, taken from a lattice of the same extent
