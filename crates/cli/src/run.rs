@@ -12,6 +12,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use quicksand_parallel::Comm;
+use quicksand_run::coupled_ranks::run_coupled_on_ranks;
 use quicksand_run::element_test::{run_element_test, ElementTestReport};
 use quicksand_run::fluid_ranks::run_fluid_on_ranks;
 use quicksand_run::job::{run_scenario, Finished};
@@ -281,8 +282,9 @@ pub fn run(mut a: RunArgs, comm: &dyn Comm) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `quicksand run` on several ranks (`mpirun -np N`): a fluid scenario, its lattice cut into
-/// slabs (`quicksand_run::fluid_ranks`); rank 0 writes the files, the log and the progress.
+/// `quicksand run` on several ranks (`mpirun -np N`): a fluid scenario or a coupled one
+/// without the soil job, its lattice cut into slabs (`quicksand_run::fluid_ranks`,
+/// `quicksand_run::coupled_ranks`); rank 0 writes the files, the log and the progress.
 fn run_on_ranks(
     a: &RunArgs,
     comm: &dyn Comm,
@@ -291,10 +293,10 @@ fn run_on_ranks(
     quantities: &[Quantity],
     warnings: &[Finding],
 ) -> Result<ExitCode> {
-    if sc.grains.is_some() || sc.deposit.is_some() {
+    if sc.deposit.is_some() || sc.shaking.is_some() {
         bail!(
-            "{origin}: only fluid scenarios run on several ranks so far (grains, deposits and \
-             shaking are not decomposed yet); start it without mpirun"
+            "{origin}: the soil job (deposit, shaking) does not run on several ranks yet; \
+             fluid scenarios and coupled ones with [grains] do; start it without mpirun"
         );
     }
     let root = comm.rank() == 0;
@@ -326,16 +328,21 @@ fn run_on_ranks(
         stop: Some(&STOP),
         settling: None,
     };
-    match finished(run_fluid_on_ranks(
-        comm,
-        sc,
-        origin,
-        &a.out,
-        &mut progress,
-        control,
-    ))? {
+    let report = if sc.grains.is_some() {
+        let base = base_dir(a.scenario.as_ref());
+        finished(
+            run_coupled_on_ranks(comm, sc, origin, &base, &a.out, &mut progress, control)
+                .map(|r| r.map(|r| Finished::Coupled(Box::new(r)))),
+        )?
+    } else {
+        finished(
+            run_fluid_on_ranks(comm, sc, origin, &a.out, &mut progress, control)
+                .map(|r| r.map(Finished::Fluid)),
+        )?
+    };
+    match report {
         Ok(Some(report)) => {
-            log_finished(&Finished::Fluid(report));
+            log_finished(&report);
             tracing::info!("results in {}", a.out.display());
         }
         Ok(None) => {}

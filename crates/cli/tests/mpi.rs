@@ -48,8 +48,11 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         let mut bytes = std::fs::read(e.path()).unwrap();
         if name == "summary.json" {
             let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-            v["wall_s"] = 0.into();
-            v["mlups"] = 0.into();
+            for key in ["wall_s", "mlups", "time_breakdown_s"] {
+                if v.get(key).is_some() {
+                    v[key] = 0.into();
+                }
+            }
             bytes = serde_json::to_vec_pretty(&v).unwrap();
         }
         out.insert(name, bytes);
@@ -178,4 +181,27 @@ fn the_coupled_step_on_two_and_three_ranks_moves_the_grains_as_on_one() {
         assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("{n} ranks")));
         assert_eq!(checksum(&o), checksum(&one), "{n} ranks");
     }
+}
+
+#[test]
+fn a_coupled_run_on_two_ranks_writes_the_files_of_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("coupled.toml");
+    std::fs::write(
+        &file,
+        include_str!("../../run/tests/fixtures/coupled_two_grains.toml"),
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let one = dir.path().join("one");
+    ok(
+        &run(None, &["run", f, "--out", one.to_str().unwrap()]),
+        "one rank",
+    );
+    let reference = contents(&one);
+    assert!(reference.contains_key("grains.csv") && reference.contains_key("checkpoint.qsc"));
+    let two = dir.path().join("two");
+    let o = run(Some(2), &["run", f, "--out", two.to_str().unwrap()]);
+    ok(&o, "two ranks");
+    assert_same(&contents(&two), &reference, "coupled, 2 ranks");
 }

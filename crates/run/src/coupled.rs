@@ -177,29 +177,18 @@ pub fn run_coupled_with(
         Some(latest) => restore(latest, &mut model, job.as_mut())?,
         None => 0,
     };
-    write_atomic(&out.join("scenario.toml"), resolved.as_bytes())?;
-    files.push("scenario.toml".to_string());
-    let p = model.grains().particles();
-    let derived = DerivedCoupled {
-        derived: &built.derived,
-        cells: scenario.domain.cells,
+    write_coupled_inputs(
+        scenario,
+        &built.derived,
+        built.dem_critical_step_s,
+        &built.warnings,
+        &model,
         fluid_cells,
-        grains: p.len(),
-        smallest_radius_cells: p.radius_m.iter().fold(f64::INFINITY, |a, &r| a.min(r)) / units.dx_m,
-        dem_critical_step_s: built.dem_critical_step_s.0,
-        dem_critical_criterion: built.dem_critical_step_s.1,
-        dem_time_step_s: model.grains().config().time_step_s,
-        dem_sub_steps: model.sub_steps(),
-        warnings: &built.warnings,
-    };
-    let mut json = serde_json::to_value(&derived).expect("plain data serialises");
-    if let Some(j) = &job {
-        json["soil"] = serde_json::to_value(j.derived()).expect("plain data serialises");
-        j.log_start();
-    }
-    let json = serde_json::to_string_pretty(&json).expect("plain data serialises");
-    write_atomic(&out.join("derived.json"), json.as_bytes())?;
-    files.push("derived.json".to_string());
+        job.as_ref(),
+        &resolved,
+        out,
+        &mut files,
+    )?;
 
     let pair = FLUID_STEPS_PER_COUPLING;
     let total = scenario.run.steps.div_ceil(pair) * pair;
@@ -288,6 +277,50 @@ pub fn run_coupled_with(
 /// Names a shaking record's file by its absolute path in the resolved scenario, so that the
 /// run can be run again, or resumed, from the output folder (the grain file is made absolute
 /// where the deposit is sorted out).
+/// Writes `scenario.toml` (the scenario as resolved, `resolved`) and `derived.json` (the
+/// derived quantities, the lattice and DEM numbers of `model`, and the shaking job's soil
+/// numbers where there is a job) into `out`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn write_coupled_inputs(
+    scenario: &Scenario,
+    derived_fluid: &quicksand_units::DerivedFluid,
+    dem_critical_step_s: (f64, &'static str),
+    warnings: &[quicksand_units::Warning],
+    model: &CoupledModel,
+    fluid_cells: usize,
+    job: Option<&ShakingRun>,
+    resolved: &str,
+    out: &Path,
+    files: &mut Vec<String>,
+) -> Result<(), RunError> {
+    write_atomic(&out.join("scenario.toml"), resolved.as_bytes())?;
+    files.push("scenario.toml".to_string());
+    let p = model.grains().particles();
+    let derived = DerivedCoupled {
+        derived: derived_fluid,
+        cells: scenario.domain.cells,
+        fluid_cells,
+        grains: p.len(),
+        smallest_radius_cells: p.radius_m.iter().fold(f64::INFINITY, |a, &r| a.min(r))
+            / derived_fluid.units.dx_m,
+        dem_critical_step_s: dem_critical_step_s.0,
+        dem_critical_criterion: dem_critical_step_s.1,
+        dem_time_step_s: model.grains().config().time_step_s,
+        dem_sub_steps: model.sub_steps(),
+        warnings,
+    };
+    let mut json = serde_json::to_value(&derived).expect("plain data serialises");
+    if let Some(j) = job {
+        json["soil"] = serde_json::to_value(j.derived()).expect("plain data serialises");
+        j.log_start();
+    }
+    let json = serde_json::to_string_pretty(&json).expect("plain data serialises");
+    write_atomic(&out.join("derived.json"), json.as_bytes())?;
+    files.push("derived.json".to_string());
+
+    Ok(())
+}
+
 fn absolute_record_path(scenario: &mut Scenario, base_dir: &Path) {
     if let Some(sh) = scenario.shaking.as_mut() {
         if let ExcitationSpec::Record { file, .. } = &mut sh.excitation {
@@ -299,7 +332,7 @@ fn absolute_record_path(scenario: &mut Scenario, base_dir: &Path) {
 
 /// Restores `model` (and the shaking `job`'s measurements) from the checkpoint `latest`;
 /// returns the fluid step the run continues from.
-fn restore(
+pub(crate) fn restore(
     latest: Latest,
     model: &mut CoupledModel,
     job: Option<&mut ShakingRun>,
@@ -335,7 +368,7 @@ fn restore(
 /// resolved scenario, which names that deposit's CSV) and was stopped before its first coupled
 /// checkpoint has none, or only its deposition's (kind "grains", left when stopped between
 /// writing deposit.csv and removing it): it starts its coupled part from step 0.
-fn coupled_checkpoint(
+pub(crate) fn coupled_checkpoint(
     out: &Path,
     resolved: &str,
     had_deposit: bool,

@@ -145,7 +145,7 @@ pub fn run_fluid_on_ranks(
 
 /// Logs (rank 0) each rank's planes, fluid cells and stepping time, the load balance of the
 /// run. Collective.
-fn log_balance(
+pub(crate) fn log_balance(
     comm: &dyn Comm,
     slab: &FluidSlab,
     stepping_s: f64,

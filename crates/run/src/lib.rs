@@ -1,7 +1,7 @@
 //! The application layer: a scenario run from start to end, writing its results. The fluid run
 //! ([`fluid`]), the coupled run ([`coupled`]) with the soil job's deposition ([`deposition`])
 //! and shaking ([`shaking`]) halves, each resumable from its checkpoints ([`checkpoints`]) and
-//! controlled as [`control`] says, the fluid run also on several ranks ([`fluid_ranks`]); and the DEM-only element tests ([`element_test`]). What a
+//! controlled as [`control`] says, the fluid and the coupled run also on several ranks ([`fluid_ranks`], [`coupled_ranks`]); and the DEM-only element tests ([`element_test`]). What a
 //! run writes while it steps is a list of [`reporters`], one per output, each with its own
 //! interval. [`job`] picks the run of a scenario's kind; [`sweep`] runs every combination of a
 //! `[sweep]` and combines their results.
@@ -13,6 +13,7 @@ pub mod bench;
 pub mod checkpoints;
 pub mod control;
 pub mod coupled;
+pub mod coupled_ranks;
 pub mod deposition;
 pub mod element_test;
 pub mod error;

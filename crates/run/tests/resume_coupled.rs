@@ -11,35 +11,7 @@ use quicksand_scenario::Scenario;
 
 mod common;
 
-const SCENARIO: &str = r#"
-[run]
-steps = 40
-csv_every_steps = 6
-vtk_every_steps = 8
-checkpoint_every_steps = 10
-[domain]
-cells = [16, 16, 14]
-z_min = { kind = "no_slip" }
-z_max = { kind = "no_slip" }
-[fluid]
-density_kg_m3 = 1000.0
-kinematic_viscosity_m2_s = 1.0e-6
-dx_m = 1.0e-4
-dt_s = 1.0e-5
-max_velocity_m_s = 1.0e-2
-[grains]
-density_kg_m3 = 2650.0
-youngs_modulus_pa = 1.0e7
-[[grain]]
-center_m = [8.0e-4, 7.5e-4, 6.0e-4]
-radius_m = 2.6e-4
-velocity_m_s = [2.0e-2, -1.0e-2, -5.0e-3]
-[[grain]]
-center_m = [3.0e-4, 12.0e-4, 9.0e-4]
-radius_m = 2.2e-4
-fixed = true
-velocity_m_s = [0.0, 1.0e-2, 0.0]
-"#;
+const SCENARIO: &str = include_str!("fixtures/coupled_two_grains.toml");
 
 fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
