@@ -73,21 +73,28 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
     let Some(sc) = r.scenario.as_ref() else {
         return Ok(());
     };
-    if sc.grains.is_some() || sc.deposit.is_some() || r.element_test.is_some() {
+    if sc.deposit.is_some() || sc.shaking.is_some() || r.element_test.is_some() {
         writeln!(
             out,
-            "  runs on one rank only: grains and element tests are not decomposed yet"
+            "  runs on one rank only: the soil job and element tests are not decomposed yet"
         )?;
         return Ok(());
     }
+    // Grains re-mapped every step pair need a third halo plane; they are replicated.
+    let (halo, grains) = match sc.grains.is_some() {
+        true => (quicksand_parallel::slabs::MOVING_BODY_HALO_PLANES, true),
+        false => (quicksand_parallel::HALO_PLANES, false),
+    };
     let [nx, ny, nz] = sc.domain.cells;
     let plane = (nx * ny) as u64;
     let periodic = matches!(
         sc.domain.z_min,
         quicksand_scenario::sections::fluid::FaceSpec::Periodic
     );
+    let weight = vec![nx * ny; nz];
     let partition =
-        match quicksand_parallel::SlabPartition::balanced(&vec![nx * ny; nz], ranks, periodic) {
+        match quicksand_parallel::SlabPartition::balanced_with_halo(&weight, ranks, periodic, halo)
+        {
             Ok(p) => p,
             Err(e) => return writeln!(out, "  not possible: {e}"),
         };
@@ -96,19 +103,19 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
     for k in 0..ranks {
         let owned = partition.owned(k);
         let (below, above) = partition.neighbours(k);
-        let halo = quicksand_parallel::HALO_PLANES
-            * (usize::from(below.is_some()) + usize::from(above.is_some()));
-        let stepped = (owned.len() + halo) as u64 * plane;
+        let halos =
+            partition.halo() * (usize::from(below.is_some()) + usize::from(above.is_some()));
+        let stepped = (owned.len() + halos) as u64 * plane;
         writeln!(
             out,
-            "  rank {k:<3} z-planes {:>5}..{:<5} +{halo} halo planes  {} stepped cells, {} of slab",
+            "  rank {k:<3} z-planes {:>5}..{:<5} +{halos} halo planes  {} stepped cells, {} of slab",
             owned.start,
             owned.end,
             stepped,
             bytes_text(stepped * per_cell)
         )?;
     }
-    let halo_bytes = quicksand_parallel::HALO_PLANES as u64 * plane * POPULATION_BYTES_PER_CELL;
+    let halo_bytes = halo as u64 * plane * POPULATION_BYTES_PER_CELL;
     writeln!(
         out,
         "  {:<38} {} each way per shared side",
@@ -123,6 +130,13 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
         bytes_text(whole),
         bytes_text(plane * nz as u64 * VTK_TRANSIENT_BYTES_PER_CELL)
     )?;
+    if grains {
+        writeln!(
+            out,
+            "  {:<38} every rank holds and steps all of them",
+            "grains (replicated)"
+        )?;
+    }
     Ok(())
 }
 
