@@ -19,14 +19,15 @@
 //! **Moving bodies.** A slab keeps the bodies' owner map and kinematics of the lattice it was
 //! cut from, and computes their links' geometry in the whole lattice's node coordinates
 //! (`Lattice::set_slab_geometry`), so its moving-wall and interpolated links are those of the
-//! undivided lattice too, as long as the covering map stays as it was cut: re-mapping moving
-//! grains across slabs (the refill reads neighbours, which needs a third halo plane, and the
-//! covering rule's mass balance is a sum over the whole lattice) is not decomposed yet, nor
-//! the bodies' loads, a sum over all rows.
+//! undivided lattice too. Bodies re-mapped every step pair ([`FluidSlab::cover_cells`]) need
+//! three halo planes (`slabs::MOVING_BODY_HALO_PLANES`): a cell a body uncovers is refilled
+//! from its neighbours, so the outermost halo plane's refills are wrong too. The sums over the
+//! whole lattice (the covering rule's mass balance and impulses, the injected mass, the
+//! bodies' loads) are gathered and added in the undivided lattice's order.
 //!
-//! The halos travel once per step pair (two planes of all 15 populations each way). The
-//! guard, and the gathering of the whole lattice on one rank for outputs and checkpoints, are
-//! collective: every rank calls them at the same steps.
+//! The halos travel once per step pair (all 15 populations of the halo planes each way). The
+//! guard, the covering, the loads and the gathering of the whole lattice on one rank for
+//! outputs and checkpoints are collective: every rank calls them at the same steps.
 
 use std::ops::Range;
 
