@@ -750,11 +750,17 @@ fn check_estimates_the_slabs_of_a_run_on_several_ranks() {
         .unwrap();
     assert!(String::from_utf8_lossy(&o.stdout).contains("runs on one rank only"));
     // Grains re-mapped every step pair: three halo planes per side, the grains replicated.
-    let grains = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/settling_grain.toml");
+    let grains = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/settling_grain.toml"
+    );
     let o = quicksand()
         .args(["check", "--no-calibrate", "--ranks", "3", grains])
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("+6 halo planes") && text.contains("grains (replicated)"), "{text}");
+    assert!(
+        text.contains("+6 halo planes") && text.contains("grains (replicated)"),
+        "{text}"
+    );
 }

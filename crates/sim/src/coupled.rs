@@ -117,6 +117,23 @@ pub struct StepTimes {
     pub grains_s: f64,
 }
 
+impl StepTimes {
+    /// Adds one coupled step's marks: its start, the start of its fluid steps, of its loads and
+    /// of its DEM sub-steps, and its end.
+    pub(crate) fn add(&mut self, [t0, t1, t2, t3, t4]: [std::time::Instant; 5]) {
+        self.coupling_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
+        self.fluid_s += (t2 - t1).as_secs_f64();
+        self.grains_s += (t4 - t3).as_secs_f64();
+    }
+}
+
+/// The fluid's body-force density (lattice units) for the body force `f_n_m3` (N/m^3) in the
+/// frame of a base accelerating at `a_base` (m/s^2): f - rho_f a.
+pub(crate) fn fluid_body_force_lu(units: LatticeUnits, f_n_m3: DVec3, a_base: DVec3) -> [f64; 3] {
+    let f = f_n_m3 - units.density_kg_m3 * a_base;
+    f.to_array().map(|v| units.force_density_lu(v))
+}
+
 impl CoupledModel {
     /// Joins a prepared lattice (fluid state, faces, resting obstacles) and a grain system whose
     /// box coincides with the lattice box placed at `origin_m`. The DEM time step is reduced to
@@ -213,10 +230,7 @@ impl CoupledModel {
         );
         let t3 = std::time::Instant::now();
         self.grains.run(self.sub_steps);
-        let t4 = std::time::Instant::now();
-        self.times.coupling_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
-        self.times.fluid_s += (t2 - t1).as_secs_f64();
-        self.times.grains_s += (t4 - t3).as_secs_f64();
+        self.times.add([t0, t1, t2, t3, std::time::Instant::now()]);
         Ok(())
     }
 
@@ -268,10 +282,11 @@ impl CoupledModel {
     }
 
     fn apply_fluid_body_force(&mut self) {
-        let u = self.mex.grid().units;
-        let f = self.fluid_body_force_n_m3 - u.density_kg_m3 * self.base_acceleration_m_s2;
-        self.lattice
-            .set_body_force(f.to_array().map(|v| u.force_density_lu(v)));
+        self.lattice.set_body_force(fluid_body_force_lu(
+            self.mex.grid().units,
+            self.fluid_body_force_n_m3,
+            self.base_acceleration_m_s2,
+        ));
     }
 
     /// The settings the model was built with.

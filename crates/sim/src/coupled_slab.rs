@@ -19,7 +19,7 @@ use quicksand_lbm::LatticeSnapshot;
 use quicksand_parallel::slabs::MOVING_BODY_HALO_PLANES;
 use quicksand_parallel::{Comm, FluidSlab, ParallelError, SlabPartition};
 
-use crate::coupled::apply_loads;
+use crate::coupled::{apply_loads, fluid_body_force_lu};
 use crate::{
     CoupledError, CoupledModel, CoupledSettings, CoupledSnapshot, Coupler, StepTimes,
     FLUID_STEPS_PER_COUPLING,
@@ -101,11 +101,12 @@ impl CoupledSlab {
             }
         }
         if returning {
-            let u = self.mex.grid().units;
-            let f = self.fluid_body_force_n_m3 - u.density_kg_m3 * self.base_acceleration_m_s2;
-            self.slab
-                .lattice_mut()
-                .set_body_force(f.to_array().map(|v| u.force_density_lu(v)));
+            let f = fluid_body_force_lu(
+                self.mex.grid().units,
+                self.fluid_body_force_n_m3,
+                self.base_acceleration_m_s2,
+            );
+            self.slab.lattice_mut().set_body_force(f);
         }
         let t2 = std::time::Instant::now();
         let body = self.slab.body_loads(comm)?;
@@ -119,10 +120,7 @@ impl CoupledSlab {
         );
         let t3 = std::time::Instant::now();
         self.grains.run(self.sub_steps);
-        let t4 = std::time::Instant::now();
-        self.times.coupling_s += (t1 - t0).as_secs_f64() + (t3 - t2).as_secs_f64();
-        self.times.fluid_s += (t2 - t1).as_secs_f64();
-        self.times.grains_s += (t4 - t3).as_secs_f64();
+        self.times.add([t0, t1, t2, t3, std::time::Instant::now()]);
         Ok(())
     }
 
