@@ -1140,14 +1140,17 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         out: &mut Vec<T>,
     ) -> Result<(), LbmError> {
         self.check_planes(&planes, false)?;
-        let plane = self.dims.nx * self.dims.ny;
+        let (nx, ny) = (self.dims.nx, self.dims.ny);
         let p = self.pops.as_slice();
-        out.reserve(Q * plane * planes.len());
+        out.reserve(Q * nx * ny * planes.len());
+        // Row by row: each row's cells are contiguous in a population array.
+        let rows = planes.start * ny..planes.end * ny;
         for i in 0..Q {
             let base = i * self.stride;
-            out.extend(
-                (planes.start * plane..planes.end * plane).map(|c| p[base + self.layout.of(c)]),
-            );
+            for r in rows.clone() {
+                let a = base + self.layout.row(r);
+                out.extend_from_slice(&p[a..a + nx]);
+            }
         }
         Ok(())
     }
@@ -1169,12 +1172,14 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
         }
         self.check_planes(&(first..first + n), true)?;
         let (stride, layout) = (self.stride, self.layout);
+        let (nx, ny) = (self.dims.nx, self.dims.ny);
         let p = self.pops.as_mut_slice();
         let len = n * plane;
         for i in 0..Q {
             let src = &values[i * len..(i + 1) * len];
-            for (k, &v) in src.iter().enumerate() {
-                p[i * stride + layout.of(first * plane + k)] = v;
+            for (k, row) in src.chunks_exact(nx).enumerate() {
+                let a = i * stride + layout.row(first * ny + k);
+                p[a..a + nx].copy_from_slice(row);
             }
         }
         Ok(())
