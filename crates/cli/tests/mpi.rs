@@ -28,7 +28,9 @@ fn quicksand(ranks: Option<usize>) -> Command {
     // CI runs as root, which Open MPI refuses unless told.
     c.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .env("OMPI_MCA_rmaps_base_oversubscribe", "1");
+        .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+        // Waiting ranks give their core away: four ranks share two cores here.
+        .env("OMPI_MCA_mpi_yield_when_idle", "1");
     c
 }
 
