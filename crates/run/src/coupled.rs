@@ -202,9 +202,13 @@ pub fn run_coupled_with(
     files.push("derived.json".to_string());
 
     let pair = FLUID_STEPS_PER_COUPLING;
-    let total = scenario.run.steps.div_ceil(pair) * pair;
+    let mut total = scenario.run.steps.div_ceil(pair) * pair;
     if let Some(j) = &job {
         j.check_length(origin, total)?;
+        // A run resumed from the checkpoint of the step its stop criterion ended it at.
+        if j.stop_met() {
+            total = total.min(start);
+        }
     }
     let every = (scenario.run.csv_every_steps, scenario.run.vtk_every_steps);
     let mut reporters = Reporters::new(pair);
@@ -233,6 +237,10 @@ pub fn run_coupled_with(
         stepping_s += ts.elapsed().as_secs_f64();
         let to = Instant::now();
         step += pair;
+        // shaking.stop_at_dissipated_fraction reached: this step is the last.
+        if job.as_ref().is_some_and(|j| j.stop_met()) {
+            total = step;
+        }
         reporters.after_step(&model, step, total, &mut files)?;
         let stop = control.stop.is_some_and(|s| s.load(Ordering::Relaxed));
         if stop || due(checkpoint_every, step, pair) || wall.due() {
@@ -248,8 +256,8 @@ pub fn run_coupled_with(
         }
     }
     reporters.finish(&mut files)?;
-    let shaking = match &job {
-        Some(j) => Some(j.finish(out, &mut files)?),
+    let shaking = match job.as_mut() {
+        Some(j) => Some(j.finish(out, &mut files, step)?),
         None => None,
     };
     list_checkpoints(out, &mut files);

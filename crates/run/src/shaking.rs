@@ -17,7 +17,7 @@ use std::path::Path;
 use quicksand_sim::CoupledModel;
 use quicksand_soil::column::ColumnNumbers;
 use quicksand_soil::deposit::DepositStats;
-use quicksand_soil::layers::{Layers, SpectralOptions};
+use quicksand_soil::layers::{DissipationStop, Layers, SpectralOptions};
 use quicksand_soil::shaking::{Phase, Schedule, ShakingJob};
 use serde::Serialize;
 
@@ -56,8 +56,16 @@ pub struct ShakingRun {
     job: ShakingJob,
     derived: ShakingDerived,
     profile_times_s: Vec<f64>,
+    /// Whether the profile times are the defaults (start, end of shaking, end of run).
+    default_profiles: bool,
     spectral: SpectralOptions,
     pore_pressure_window_s: f64,
+    /// `shaking.stop_at_dissipated_fraction`.
+    stop_fraction: Option<f64>,
+    /// End of the shaking on the model's clock (s).
+    shaking_end_s: f64,
+    /// Whether the stop criterion holds on the records so far.
+    stop_met: bool,
 }
 
 impl ShakingRun {
@@ -144,6 +152,7 @@ impl ShakingRun {
         let period = excitation.dominant_period_s();
         let spectral = SpectralOptions::band(0.1 / period, (10.0 / period).min(nyquist));
         let g_level = scenario.centrifuge.map_or(1.0, |c| c.g_level);
+        let shaking_end_s = job.shaking_start_s() + schedule.shaking_steps as f64 * units.dt_s;
         Ok(Self {
             derived: ShakingDerived {
                 deposit: stats,
@@ -160,7 +169,11 @@ impl ShakingRun {
                 .unwrap_or(column.acoustic_period_s),
             job,
             profile_times_s,
+            default_profiles: sh.profile_times_s.is_empty(),
             spectral,
+            stop_fraction: sh.stop_at_dissipated_fraction,
+            shaking_end_s,
+            stop_met: false,
         })
     }
 
@@ -253,21 +266,68 @@ impl ShakingRun {
                 },
             )?;
         self.job.set_recorder(recorder);
+        self.stop_met = self.criterion_met();
         Ok(())
     }
 
-    /// One coupled step with the base-frame loads.
+    /// One coupled step with the base-frame loads; the stop criterion is evaluated at each new
+    /// layer record.
     pub fn step(&mut self, model: &mut CoupledModel) -> Result<Phase, quicksand_soil::SoilError> {
-        self.job.step(model)
+        let records = self.job.recorder().samples().len();
+        let phase = self.job.step(model)?;
+        if self.job.recorder().samples().len() != records {
+            self.stop_met = self.criterion_met();
+        }
+        Ok(phase)
     }
 
-    /// Writes `layers.csv` and `profiles.csv` and returns the summary values.
+    /// Whether `shaking.stop_at_dissipated_fraction` has been reached on the records so far (a
+    /// pure function of them, so that a resumed run stops at the record an uninterrupted one
+    /// stops at); the run then ends.
+    pub fn stop_met(&self) -> bool {
+        self.stop_met
+    }
+
+    /// The stop criterion on the current records: the dissipated fraction of the filtered
+    /// depth-mean excess pore pressure has reached `stop_fraction` at some final record after
+    /// the shaking (`LayerRecorder::dissipation_history`).
+    fn criterion_met(&self) -> bool {
+        let Some(f) = self.stop_fraction else {
+            return false;
+        };
+        let rec = self.job.recorder();
+        if rec
+            .samples()
+            .last()
+            .is_none_or(|s| s.time_s < self.shaking_end_s)
+        {
+            return false;
+        }
+        rec.dissipation_history(self.pore_pressure_window_s, self.shaking_end_s)
+            .time_reaching_s(f)
+            .is_some()
+    }
+
+    /// Writes `layers.csv` and `profiles.csv` and returns the summary values; `step` is the
+    /// fluid step the run ended at.
     pub fn finish(
-        &self,
+        &mut self,
         out: &Path,
         files: &mut Vec<String>,
+        step: u64,
     ) -> Result<quicksand_soil::layers::ShakingSummary, RunError> {
         let raw = self.job.recorder();
+        // A run the stop criterion ended draws its last default profile at its last record.
+        if self.stop_met && self.default_profiles {
+            if let (Some(first), Some(last)) = (raw.samples().first(), raw.samples().last()) {
+                let duration = self.profile_times_s.get(1).copied().unwrap_or(0.0);
+                let end = last.time_s - first.time_s;
+                self.profile_times_s.truncate(2);
+                if end - duration > 0.05 * duration {
+                    self.profile_times_s.push(end);
+                }
+            }
+        }
         let err = |source| RunError::Soil {
             origin: out.display().to_string(),
             context: String::new(),
@@ -287,13 +347,24 @@ impl ShakingRun {
         files.push("profiles.csv".into());
         // A base at rest (or with no energy in the band) has no spectral ratio; the rest of
         // the summary stands.
-        let summary = match rec.summary(Some(&self.spectral)) {
+        let mut summary = match rec.summary(Some(&self.spectral)) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!("no surface-to-base spectral ratio: {e}");
                 rec.summary(None).map_err(err)?
             }
         };
+        let history = raw.dissipation_history(self.pore_pressure_window_s, self.shaking_end_s);
+        summary.dissipation = history.summary();
+        summary.stop = self.stop_fraction.map(|f| {
+            let t = history.time_reaching_s(f).map(|t| t - self.shaking_end_s);
+            DissipationStop {
+                dissipated_fraction: f,
+                reached: t.is_some(),
+                time_after_shaking_s: t,
+                step,
+            }
+        });
         if let Some(first) = rec.samples().first() {
             let times: Vec<f64> = self
                 .profile_times_s
@@ -323,6 +394,51 @@ impl ShakingRun {
                 l.initial_coordination,
                 l.min_coordination
             );
+        }
+        let pct = |t: Option<f64>| t.map_or("not yet".into(), |t| format!("{t:.4} s"));
+        match &summary.dissipation {
+            Some(d) => tracing::info!(
+                "reconsolidation: depth-mean excess pore pressure {:.3e} Pa at its peak ({:.4} s \
+                 after the shaking), {:.3e} Pa at {:.4} s: {:.1} % dissipated; 50 % {}, 90 % {} \
+                 after the shaking",
+                d.peak_excess_pore_pressure_pa,
+                d.peak_time_s - d.shaking_end_s,
+                d.excess_pore_pressure_pa,
+                d.time_s - d.shaking_end_s,
+                100.0 * d.dissipated_fraction,
+                pct(d.time_to_50_percent_s),
+                pct(d.time_to_90_percent_s)
+            ),
+            None => tracing::info!("reconsolidation: no excess pore pressure after the shaking"),
+        }
+        tracing::info!(
+            "settlement {:.4e} m of the initial height {:.4e} m: volumetric strain {:.3} %; \
+             per layer (fixed slabs, from the porosity; bottom first) {}",
+            summary.final_settlement_m,
+            summary.initial_height_m,
+            100.0 * summary.final_volumetric_strain,
+            summary
+                .layers
+                .iter()
+                .map(|l| format!("{:.3} %", 100.0 * l.final_volumetric_strain))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if let Some(stop) = &summary.stop {
+            match stop.time_after_shaking_s {
+                Some(t) => tracing::info!(
+                    "stop criterion: {:.0} % dissipated {t:.4} s after the shaking; the run ended \
+                     at step {}",
+                    100.0 * stop.dissipated_fraction,
+                    stop.step
+                ),
+                None => tracing::warn!(
+                    "stop criterion: {:.0} % dissipation not reached by run.steps (step {}); \
+                     raise run.steps",
+                    100.0 * stop.dissipated_fraction,
+                    stop.step
+                ),
+            }
         }
         Ok(summary)
     }

@@ -214,3 +214,119 @@ fn a_deposition_only_run_resumed_prepares_the_deposit_of_the_shaking_run() {
         "the deposit has its 40 grains and a rough base"
     );
 }
+
+/// The small column with `shaking.stop_at_dissipated_fraction = 0.3` and `run.steps` = 3,000
+/// as the bound: its depth-mean excess pore pressure peaks at about 18 Pa some 0.6 ms after the
+/// shaking and falls by 30 % within about 1,000 steps.
+fn stopping(steps: u64) -> Scenario {
+    let text = concat!(
+        "[run]\nsteps = 3000\ncsv_every_steps = 30\nvtk_every_steps = 0\ncheckpoint_every_steps = 100\n",
+        include_str!("fixtures/small_shaking_column.toml")
+    );
+    let mut s = Scenario::parse(text, "s.toml").unwrap();
+    s.run.steps = steps;
+    s.shaking.as_mut().unwrap().stop_at_dissipated_fraction = Some(0.3);
+    s
+}
+
+#[test]
+fn the_dissipation_criterion_ends_the_run_at_the_first_record_that_meets_it() {
+    let s = stopping(3000);
+    let dir = tempfile::tempdir().unwrap();
+    let report = run_coupled(&s, "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
+    let sh = report.shaking.unwrap();
+    let stop = sh.stop.expect("the criterion is reported");
+    let d = sh.dissipation.expect("the excess pore pressure dissipates");
+    assert!(stop.reached, "{stop:?}");
+    assert!(stop.step < 3000 && stop.step > 168, "{stop:?}");
+    assert!(
+        d.dissipated_fraction >= 0.3 && d.dissipated_fraction < 0.4,
+        "{d:?}"
+    );
+    assert!(d.peak_excess_pore_pressure_pa > 5.0, "{d:?}");
+    let t = stop.time_after_shaking_s.unwrap();
+    assert!(
+        (d.time_s - d.shaking_end_s - t).abs() < 1e-12,
+        "{d:?} {stop:?}"
+    );
+    // The run ended at the record that met it: layers.csv ends there.
+    let csv = std::fs::read_to_string(dir.path().join("layers.csv")).unwrap();
+    let last_t: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let dt = report.final_state.time_s / stop.step as f64;
+    assert!(
+        (last_t / dt - stop.step as f64).abs() < 1e-6,
+        "{last_t} {dt}"
+    );
+    assert!(sh.final_volumetric_strain > 0.0);
+    assert!(
+        (sh.final_volumetric_strain * sh.initial_height_m - sh.final_settlement_m).abs() < 1e-15
+    );
+
+    // Not before: bounded at the previous record (10 steps earlier), the same run ends at its
+    // bound, the criterion not yet met.
+    let before = stopping(stop.step - 10);
+    let dir = tempfile::tempdir().unwrap();
+    let report = run_coupled(&before, "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
+    let sh = report.shaking.unwrap();
+    let early = sh.stop.unwrap();
+    assert!(
+        !early.reached && early.time_after_shaking_s.is_none(),
+        "{early:?}"
+    );
+    assert_eq!(early.step, stop.step - 10);
+    assert!(sh.dissipation.unwrap().dissipated_fraction < 0.3);
+}
+
+#[test]
+fn a_run_the_criterion_ends_resumes_to_the_same_files() {
+    let s = stopping(3000);
+    let straight = tempfile::tempdir().unwrap();
+    let report = run_coupled(
+        &s,
+        "s.toml",
+        straight.path(),
+        straight.path(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let at = report.shaking.unwrap().stop.unwrap().step;
+    let expected = contents(straight.path());
+    // Stopped in the dissipation, before the criterion is met.
+    let dir = common::stopped_and_resumed(&s, "s.toml", at - 200);
+    common::assert_same_files(
+        &contents(dir.path()),
+        &expected,
+        "stopped before the criterion",
+    );
+    // Resumed from a checkpoint at the step the criterion ended it: nothing more to run.
+    let mut at_end = s.clone();
+    at_end.run.checkpoint_every_steps = at;
+    let dir = tempfile::tempdir().unwrap();
+    run_coupled(&at_end, "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
+    let finished = contents(dir.path());
+    assert!(finished.contains_key("checkpoint.qsc"));
+    let control = RunControl {
+        resume: true,
+        stop: None,
+        settling: None,
+    };
+    let again = quicksand_run::coupled::run_coupled_with(
+        &at_end,
+        "s.toml",
+        dir.path(),
+        dir.path(),
+        &mut |_, _| {},
+        control,
+    )
+    .unwrap();
+    assert_eq!(again.shaking.unwrap().stop.unwrap().step, at);
+    common::assert_same_files(&contents(dir.path()), &finished, "resumed at the end");
+}

@@ -42,6 +42,62 @@ fn a_shaking_run_too_short_for_its_shaking_or_with_the_wrong_gravity_is_refused(
     );
 }
 
+/// Terzaghi's time to 90 % (or the stop fraction) is reported as T_v H^2 / c_v;
+/// `shaking.stop_at_dissipated_fraction` must lie in (0, 1), and a run.steps that ends before
+/// Terzaghi's time to it is warned about, naming the steps that reach it.
+#[test]
+fn the_stop_fraction_is_checked_against_terzaghis_time() {
+    let terzaghi = |r: &CheckReport, what: &str| {
+        r.quantities
+            .iter()
+            .find(|q| q.name.starts_with(what))
+            .and_then(|q| q.si)
+            .unwrap_or_else(|| panic!("{what} is reported: {:?}", r.quantities))
+    };
+    let r = check(DEFAULT_SCENARIO);
+    let t90 = terzaghi(&r, "Terzaghi time to U = 90 %");
+    let drainage = terzaghi(&r, "drainage time H^2 / c_v");
+    assert!((t90 / drainage - 0.848).abs() < 1e-3, "{t90} {drainage}");
+    let with = |fraction: &str, steps: &str| {
+        DEFAULT_SCENARIO
+            .replace("steps = 133336", &format!("steps = {steps}"))
+            .replace(
+                "layer_thickness_m = 2.5e-3",
+                &format!("layer_thickness_m = 2.5e-3\nstop_at_dissipated_fraction = {fraction}"),
+            )
+    };
+    for bad in ["1.0", "0.0", "1.5", "-0.2"] {
+        let r = check(&with(bad, "600000"));
+        assert!(
+            keys(&r).contains(&"shaking.stop_at_dissipated_fraction"),
+            "{bad}: {:?}",
+            r.problems
+        );
+    }
+    let r = check(&with("0.9", "600000"));
+    assert!(
+        r.runnable() && r.warnings.is_empty(),
+        "{:?} {:?}",
+        r.problems,
+        r.warnings
+    );
+    // The default's 0.105 s of dissipation is shorter than Terzaghi's t_90 of about 0.147 s.
+    let r = check(&with("0.9", "133336"));
+    assert!(r.runnable(), "{:?}", r.problems);
+    let w: Vec<_> = r.warnings.iter().filter(|w| w.key == "run.steps").collect();
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert!(
+        w[0].message.contains("give run.steps >="),
+        "{}",
+        w[0].message
+    );
+    // A lower fraction is reached sooner: 50 % at T_v = 0.197.
+    let r = check(&with("0.5", "133336"));
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    let t50 = terzaghi(&r, "Terzaghi time to U = 50 %");
+    assert!((t50 / drainage - 0.1967).abs() < 1e-3, "{t50}");
+}
+
 /// Skempton's B = 1 / (1 + n M / K_f) is reported; a fluid too compliant for a saturated
 /// sample (B < 0.95) is warned about on `fluid.sound_speed_m_s`, with the sound speed that
 /// gives 0.95, and the default's 80 m/s is not.

@@ -1,5 +1,5 @@
-//! Every scenario under `examples/` passes `quicksand check` without a problem or warning, so
-//! the examples the user guide points to cannot rot; a sweep (`examples/sweep_*.toml`) is
+//! Every scenario under `examples/` and `scenarios/` passes `quicksand check` without a problem
+//! or warning, so the examples the user guide points to cannot rot; a sweep (`examples/sweep_*.toml`) is
 //! checked as one, every run of it.
 
 use quicksand_scenario::check::check_file;
@@ -9,9 +9,13 @@ use quicksand_scenario::sweep::is_sweep;
 
 #[test]
 fn every_example_scenario_is_valid() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = root.join("examples");
     let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
+    let entries = std::fs::read_dir(&dir)
+        .unwrap()
+        .chain(std::fs::read_dir(root.join("scenarios")).unwrap());
+    for entry in entries {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             if is_sweep(&std::fs::read_to_string(&path).unwrap()) {
@@ -39,7 +43,7 @@ fn every_example_scenario_is_valid() {
         }
     }
     assert!(
-        n >= 2,
+        n >= 4,
         "expected the example scenarios in {}",
         dir.display()
     );

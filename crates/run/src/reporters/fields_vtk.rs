@@ -69,6 +69,24 @@ impl<M: ModelView + ?Sized> Reporter<M> for FieldsVtk<'_> {
             }
             s += self.stride;
         }
+        // A run resumed from a checkpoint at its last step (one that its stop criterion ended,
+        // or one stopped between its last checkpoint and its summary) wrote its final state
+        // there as well, off the series' interval.
+        let name = format!("fluid_{start_step:06}.vti");
+        if start_step > 0
+            && !due(self.every_steps, start_step, self.stride)
+            && self.out.join(&name).is_file()
+        {
+            let t = start_step as f64 * self.units.dt_s;
+            self.fluid.push(t, &name)?;
+            files.push(name);
+            if let Some(pvd) = self.grains.as_mut() {
+                let name = format!("grains_{:06}.vtu", self.snapshot);
+                pvd.push(t, &name)?;
+                files.push(name);
+                self.snapshot += 1;
+            }
+        }
         Ok(())
     }
 

@@ -26,6 +26,8 @@ pub enum Range {
     NonNegative,
     /// A finite number strictly above the bound.
     Above(f64),
+    /// A finite number strictly between the two bounds.
+    Between(f64, f64),
 }
 
 impl Range {
@@ -37,6 +39,7 @@ impl Range {
                 Range::Positive => v > 0.0,
                 Range::NonNegative => v >= 0.0,
                 Range::Above(b) => v > b,
+                Range::Between(lo, hi) => v > lo && v < hi,
             }
     }
 
@@ -47,6 +50,7 @@ impl Range {
             Range::Positive => "> 0".into(),
             Range::NonNegative => ">= 0".into(),
             Range::Above(b) => format!("> {b}"),
+            Range::Between(lo, hi) => format!("> {lo} and < {hi}"),
         }
     }
 }

@@ -354,6 +354,17 @@ pub(super) fn shaking() -> Field {
                  (layers_smoothed.csv, summary, plots): the compressible lattice fluid \
                  rings at the column's first acoustic mode, which one period removes",
             ),
+            field(
+                "stop_at_dissipated_fraction",
+                Kind::Number(Range::Between(0.0, 1.0)),
+                "-",
+                Presence::Default("none: run.steps"),
+                "end the run once this fraction of the excess pore pressure has dissipated after \
+                 the shaking (0.9: Terzaghi's U = 90 %), run.steps the upper bound: 1 - u / \
+                 u_peak of the filtered depth-mean excess pore pressure against its peak after \
+                 the shaking, at every layer record; check compares Terzaghi's time to it, \
+                 T_v H^2 / c_v (docs/soil.md, section 11)",
+            ),
         ]),
         "",
         Presence::Default("none"),

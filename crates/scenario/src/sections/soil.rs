@@ -6,7 +6,8 @@
 //! `[deposit]` (prepared at the start and written as `deposit.csv` into the output folder) or
 //! from `grains.file` (a deposit prepared by an earlier run, reused). Its phases are: rest for
 //! `shaking.rest_s` after saturation, the excitation, and dissipation for the rest of
-//! `run.steps`.
+//! `run.steps`, or until `shaking.stop_at_dissipated_fraction` of the excess pore pressure has
+//! drained.
 //!
 //! Plain data; the soil crate's types are made from them in [`crate::assemble::soil`].
 
@@ -86,6 +87,14 @@ pub struct ShakingSection {
     /// compressible lattice fluid rings.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pore_pressure_window_s: Option<f64>,
+    /// End the run once this fraction of the excess pore pressure has dissipated after the
+    /// shaking (-, in (0, 1); e.g. 0.9, Terzaghi's U = 90 %), with `run.steps` as the upper
+    /// bound: the fraction is 1 - u / u_peak of the filtered depth-mean excess pore pressure
+    /// against its peak after the shaking, evaluated at every layer record
+    /// (`quicksand_soil::layers::LayerRecorder::dissipation_history`). Default: none, the run
+    /// lasts `run.steps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_at_dissipated_fraction: Option<f64>,
 }
 
 fn default_record_every() -> u64 {

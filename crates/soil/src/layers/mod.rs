@@ -27,6 +27,7 @@
 //! compared (docs/soil.md, section 4).
 
 mod base;
+mod dissipation;
 mod geometry;
 mod history;
 mod measure;
@@ -35,6 +36,7 @@ mod spectral;
 mod summary;
 
 pub use base::{BaseState, Frame};
+pub use dissipation::{Dissipation, DissipationHistory};
 pub use geometry::Layers;
 pub use history::HISTORY_COLUMNS;
 pub use measure::{
@@ -46,7 +48,7 @@ pub use spectral::{
     fourier_amplitude, konno_ohmachi_weight, spectral_ratio, SpectralOptions, SpectralRatio,
     SpectralSmoothing,
 };
-pub use summary::{LayerSummary, ShakingSummary};
+pub use summary::{DissipationStop, LayerSummary, ShakingSummary};
 
 /// Grain diameter of [`test_deposit`] (m).
 #[cfg(test)]

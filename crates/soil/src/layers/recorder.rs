@@ -359,7 +359,7 @@ fn stress_reduction_ratio(state: &LayerState, reference: &LayerState) -> Option<
 
 /// Centred moving average of `x` (samples at increasing times `t`) over the records within
 /// +-`window_s` / 2 of each; O(n) with running sums, non-finite values left out.
-fn moving_average(x: &[f64], t: &[f64], window_s: f64) -> Vec<f64> {
+pub(super) fn moving_average(x: &[f64], t: &[f64], window_s: f64) -> Vec<f64> {
     let n = x.len();
     let (mut lo, mut hi) = (0usize, 0usize);
     let (mut sum, mut count) = (0.0, 0usize);

@@ -1,10 +1,11 @@
 //! Summaries of a recorded run: per layer (sigma'_v0 geostatic and Love-Weber, peak r_u, time
-//! to r_u = 0.9, peak Love-Weber stress-reduction ratio, coordination, peak shear strain) and
-//! for the whole column (settlement, spectral ratio).
+//! to r_u = 0.9, peak Love-Weber stress-reduction ratio, coordination, peak shear strain, final
+//! volumetric strain) and for the whole column (settlement and volumetric strain, spectral ratio;
+//! the dissipation of the excess pore pressure and the stop criterion are added by the run).
 
 use serde::{Deserialize, Serialize};
 
-use super::{spectral_ratio, LayerRecorder, Sample, SpectralOptions, SpectralRatio};
+use super::{spectral_ratio, Dissipation, LayerRecorder, Sample, SpectralOptions, SpectralRatio};
 use crate::SoilError;
 
 impl LayerRecorder {
@@ -48,6 +49,7 @@ impl LayerRecorder {
                     peak_strain = peak_strain.max(l.shear_strain.abs());
                 }
                 let first = &s[0].layers[k];
+                let last = &s[s.len() - 1].layers[k];
                 LayerSummary {
                     z_mid_m: self.layers.mid_m(k),
                     sigma_v0_geostatic_pa: first.state.buoyant_overburden_pa,
@@ -58,6 +60,7 @@ impl LayerRecorder {
                     initial_coordination: first.state.coordination,
                     min_coordination: min_z,
                     peak_shear_strain: peak_strain,
+                    final_volumetric_strain: last.volumetric_strain,
                 }
             })
             .collect();
@@ -83,12 +86,18 @@ impl LayerRecorder {
             }
             _ => None,
         };
+        let settlement = s[s.len() - 1].surface_settlement_m;
+        let height = self.layers.top_m() - self.layers.z_base_m;
         Ok(ShakingSummary {
             layers,
             initial_coordination: mean_z(&s[0]),
             min_coordination,
-            final_settlement_m: s[s.len() - 1].surface_settlement_m,
+            final_settlement_m: settlement,
+            initial_height_m: height,
+            final_volumetric_strain: settlement / height,
             spectral_ratio,
+            dissipation: None,
+            stop: None,
         })
     }
 }
@@ -115,6 +124,10 @@ pub struct LayerSummary {
     pub min_coordination: f64,
     /// Largest |shear strain| (-).
     pub peak_shear_strain: f64,
+    /// Volumetric strain of the layer's fixed slab at the last record, (n0 - n) / (1 - n) from
+    /// its porosity (-, compression positive). The top slab's includes the surface falling
+    /// through it (its porosity rises as grains leave), so it reads low or negative.
+    pub final_volumetric_strain: f64,
 }
 
 /// Per-run summary values.
@@ -126,8 +139,42 @@ pub struct ShakingSummary {
     pub initial_coordination: f64,
     /// Smallest grain-weighted mean coordination of all layers over the records (-).
     pub min_coordination: f64,
-    /// Surface settlement at the last record (m).
+    /// Surface settlement at the last record (m): the mean drop of the first record's top-layer
+    /// grains.
     pub final_settlement_m: f64,
+    /// Height of the deposit at the first record, from the base level to the surface (m): the
+    /// layers' span.
+    pub initial_height_m: f64,
+    /// The column's volumetric strain at the last record, settlement / initial height (-,
+    /// compression positive): in one-dimensional compression (no lateral strain, the box is
+    /// periodic) the volumetric strain is the vertical strain.
+    pub final_volumetric_strain: f64,
     /// Surface-to-base spectral ratio of the laboratory accelerations.
     pub spectral_ratio: Option<SpectralRatio>,
+    /// The dissipation of the excess pore pressure after the shaking
+    /// ([`LayerRecorder::dissipation_history`]); `None` without a final filtered record after
+    /// the shaking or without excess pore pressure. Set by the run, which knows the shaking's
+    /// end and the filter window.
+    #[serde(default)]
+    pub dissipation: Option<Dissipation>,
+    /// The stop criterion `shaking.stop_at_dissipated_fraction` and whether it ended the run;
+    /// `None` without one.
+    #[serde(default)]
+    pub stop: Option<DissipationStop>,
+}
+
+/// A run's stop criterion on the dissipated fraction (`shaking.stop_at_dissipated_fraction`)
+/// and its outcome.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DissipationStop {
+    /// The fraction of the peak excess pore pressure after the shaking whose dissipation ends
+    /// the run (-, in (0, 1)).
+    pub dissipated_fraction: f64,
+    /// Whether it was reached before `run.steps`.
+    pub reached: bool,
+    /// Time after the end of the shaking at which it was reached (s); `None` if not.
+    pub time_after_shaking_s: Option<f64>,
+    /// The fluid step the run ended at: the record at which the criterion was reached, or
+    /// `run.steps`.
+    pub step: u64,
 }

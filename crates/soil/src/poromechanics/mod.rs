@@ -17,7 +17,7 @@ pub use darcy::{darcy_permeability, Darcy, DarcySpec};
 pub use terzaghi::{
     consolidation_coefficient_m2_s, consolidation_test, drained_surcharge, terzaghi_degree,
     terzaghi_pressure_ratio, terzaghi_superposed, terzaghi_superposed_mean, terzaghi_t50,
-    Consolidation, ConsolidationRecord, ConsolidationSpec,
+    terzaghi_time_factor, Consolidation, ConsolidationRecord, ConsolidationSpec,
 };
 
 pub use saturated::{PoreFluidBase, PoreFluidSpec, PoreFluidTop, SaturatedSpecimen};

@@ -63,16 +63,33 @@ pub fn terzaghi_degree(t_v: f64) -> f64 {
 
 /// The time factor at which U = 0.5, T_50 = 0.1967 (found by bisection of [`terzaghi_degree`]).
 pub fn terzaghi_t50() -> f64 {
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..100 {
+    terzaghi_time_factor(0.5).expect("0.5 lies in (0, 1)")
+}
+
+/// The time factor T_v = c_v t / H^2 at which Terzaghi's average degree of consolidation
+/// reaches `degree` (-, in (0, 1)): bisection of [`terzaghi_degree`] to round-off; T_50 =
+/// 0.1967, T_90 = 0.848 (Taylor 1948; Craig's Soil Mechanics, 8th ed., Eq. 7.24). The time to
+/// that degree is T_v H^2 / c_v, H the drainage path (the height of a column drained at its top
+/// only).
+pub fn terzaghi_time_factor(degree: f64) -> Result<f64, SoilError> {
+    if !(degree > 0.0 && degree < 1.0) {
+        return Err(SoilError::InvalidParameter {
+            name: "degree",
+            value: degree,
+            reason: "must lie in (0, 1)",
+        });
+    }
+    // U(T_v) > 1 - 8 / pi^2 exp(-pi^2 T_v / 4) reaches 1 - 1e-15 below T_v = 14.
+    let (mut lo, mut hi) = (0.0, 16.0);
+    for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if terzaghi_degree(mid) < 0.5 {
+        if terzaghi_degree(mid) < degree {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    0.5 * (lo + hi)
+    Ok(0.5 * (lo + hi))
 }
 
 /// Excess pore pressure at `depth` (as in [`terzaghi_pressure_ratio`]) and time factor `t_v`
@@ -328,6 +345,10 @@ mod tests {
         // at U = 90 %; U = 2 sqrt(T_v / pi) for small T_v.
         assert!((terzaghi_t50() - 0.1967).abs() < 2e-4);
         assert!((terzaghi_degree(0.848) - 0.90).abs() < 1e-3);
+        let t90 = terzaghi_time_factor(0.9).unwrap();
+        assert!((t90 - 0.848).abs() < 1e-3, "{t90}");
+        assert!((terzaghi_degree(t90) - 0.9).abs() < 1e-12);
+        assert!(terzaghi_time_factor(1.0).is_err() && terzaghi_time_factor(0.0).is_err());
         let t: f64 = 0.01;
         assert!((terzaghi_degree(t) - 2.0 * (t / std::f64::consts::PI).sqrt()).abs() < 1e-6);
         assert!(terzaghi_pressure_ratio(0.0, 0.1).abs() < 1e-12);

@@ -139,6 +139,30 @@ impl Rules<'_> {
                 ),
             );
         }
+        // Terzaghi's time to the stop fraction (U = 90 % without one) over the drainage path H,
+        // the deposit's height above its impervious base: t = T_v(U) H^2 / c_v.
+        let fraction = sh.stop_at_dissipated_fraction.unwrap_or(0.9);
+        let t_v = quicksand_soil::poromechanics::terzaghi_time_factor(fraction).unwrap_or(f64::NAN);
+        let t_terzaghi = t_v * column.drainage_time_s;
+        if let Some(f) = sh.stop_at_dissipated_fraction {
+            let after_s = steps.saturating_sub(need) as f64 * u.dt_s;
+            if steps >= need && after_s < t_terzaghi && !s.run.deposition_only() {
+                let want = need + (t_terzaghi / u.dt_s).ceil() as u64;
+                self.warn(
+                    "run.steps",
+                    format!(
+                        "the run ends {after_s:.4} s after the shaking, before Terzaghi's time to \
+                         U = {:.0} % from the column's c_v, {t_terzaghi:.4} s (T_v = {t_v:.3}, \
+                         drainage time H^2 / c_v {:.4} s): it would stop at run.steps before \
+                         shaking.stop_at_dissipated_fraction = {f} is reached; give run.steps \
+                         >= {want}, several times more for a liquefied deposit, which \
+                         reconsolidates more slowly (docs/soil.md, section 11)",
+                        100.0 * f,
+                        column.drainage_time_s
+                    ),
+                );
+            }
+        }
         let cs = u.dx_m / u.dt_s / 3f64.sqrt();
         let v_peak = match excitation.prepared() {
             Ok(p) => p.peak_velocity_m_s(excitation.duration_s()),
@@ -249,6 +273,16 @@ impl Rules<'_> {
                 "-",
                 None,
                 "",
+            ),
+            quantity(
+                &format!(
+                    "Terzaghi time to U = {:.0} %, T_v H^2 / c_v (T_v = {t_v:.3})",
+                    100.0 * fraction
+                ),
+                Some(t_terzaghi),
+                "s",
+                Some(t_terzaghi / u.dt_s),
+                "dt",
             ),
             quantity(
                 "acoustic period of the column",
