@@ -443,7 +443,8 @@ z_max_m = 1e-4
         .replace(
             "cycles = 5 }",
             "cycles = 5, ramp_up_cycles = 1, ramp_down_cycles = 1 }\nrecord_every_steps = 10\n\
-             profile_times_s = [0.0, 0.05]\npore_pressure_window_s = 0.001",
+             profile_times_s = [0.0, 0.05]\npore_pressure_window_s = 0.001\n\
+             stop_at_dissipated_fraction = 0.9",
         );
     let sine = "{ kind = \"sine\", amplitude_g = 0.3, frequency_hz = 2.0, cycles = 5, ramp_up_cycles = 1, ramp_down_cycles = 1 }";
     assert!(soil.contains(sine) && soil.contains("seed = 3"));
