@@ -75,11 +75,6 @@ pub trait Comm {
         self.all_min(&mut v)?;
         Ok(v[0] == 1)
     }
-
-    /// Whether any rank passed `true`.
-    fn any_true(&self, flag: bool) -> Result<bool, CommError> {
-        Ok(!self.all_true(!flag)?)
-    }
 }
 
 /// A run of one rank: every operation is local.
