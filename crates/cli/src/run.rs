@@ -282,8 +282,8 @@ pub fn run(mut a: RunArgs, comm: &dyn Comm) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `quicksand run` on several ranks (`mpirun -np N`): a fluid scenario or a coupled one
-/// without the soil job, its lattice cut into slabs (`quicksand_run::fluid_ranks`,
+/// `quicksand run` on several ranks (`mpirun -np N`): a fluid scenario or a coupled one (the
+/// soil job included), its lattice cut into slabs (`quicksand_run::fluid_ranks`,
 /// `quicksand_run::coupled_ranks`); rank 0 writes the files, the log and the progress.
 fn run_on_ranks(
     a: &RunArgs,
@@ -293,10 +293,11 @@ fn run_on_ranks(
     quantities: &[Quantity],
     warnings: &[Finding],
 ) -> Result<ExitCode> {
-    if sc.deposit.is_some() || sc.shaking.is_some() {
+    if sc.run.deposition_only() && sc.deposit.is_some() {
         bail!(
-            "{origin}: the soil job (deposit, shaking) does not run on several ranks yet; \
-             fluid scenarios and coupled ones with [grains] do; start it without mpirun"
+            "{origin}: run.stop_after = \"deposition\" is a grains-only run, which is not \
+             decomposed: start it without mpirun (a soil job with its deposit does run on \
+             several ranks)"
         );
     }
     let root = comm.rank() == 0;

@@ -1,7 +1,8 @@
 //! `mpirun -np N quicksand run` of a fluid scenario (issue 23): on 2, 3 and 4 ranks the binary
 //! writes the files of the run on one rank byte for byte (timings and run.log aside), a
 //! checkpoint written on 2 ranks resumes on 1 and on 4 with the same files, and a lattice too
-//! thin for the ranks stops every rank with one message.
+//! thin for the ranks stops every rank with one message; a coupled run and a short soil job
+//! (deposit, rest, shaking, dissipation) on 2 ranks write the files of one.
 //!
 //! Only with `--features mpi` (`.ci/run` builds it and runs this file); needs Open MPI's
 //! `mpirun` (`.ci/install-mpi`). Four ranks on two cores run oversubscribed.
@@ -38,7 +39,9 @@ fn run(ranks: Option<usize>, args: &[&str]) -> Output {
     quicksand(ranks).args(args).output().expect("mpirun starts")
 }
 
-/// Every file of the folder but run.log; in summary.json the timings are blanked.
+/// Every file of the folder but run.log; the timings blanked (in summary.json, and the
+/// deposition's in deposit.json and derived.json), the folder's own path in scenario.toml
+/// replaced by `<out>`.
 fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     for e in std::fs::read_dir(dir).unwrap() {
@@ -56,6 +59,21 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 }
             }
             bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        if name == "deposit.json" || name == "derived.json" {
+            let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            if v.get("wall_s").is_some() {
+                v["wall_s"] = 0.into();
+            }
+            if v.pointer("/soil/deposition/wall_s").is_some() {
+                v["soil"]["deposition"]["wall_s"] = 0.into();
+            }
+            bytes = serde_json::to_vec_pretty(&v).unwrap();
+        }
+        if name == "scenario.toml" {
+            let root = std::fs::canonicalize(dir).unwrap().display().to_string();
+            let text = String::from_utf8(bytes).unwrap().replace(&root, "<out>");
+            bytes = text.into_bytes();
         }
         out.insert(name, bytes);
     }
@@ -206,4 +224,36 @@ fn a_coupled_run_on_two_ranks_writes_the_files_of_one() {
     let o = run(Some(2), &["run", f, "--out", two.to_str().unwrap()]);
     ok(&o, "two ranks");
     assert_same(&contents(&two), &reference, "coupled, 2 ranks");
+}
+
+#[test]
+fn a_short_shaking_run_on_two_ranks_writes_the_files_of_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("shaking.toml");
+    let text = concat!(
+        "[run]\nsteps = 260\ncsv_every_steps = 30\nvtk_every_steps = 100\ncheckpoint_every_steps = 50\n",
+        include_str!("../../run/tests/fixtures/small_shaking_column.toml")
+    );
+    std::fs::write(&file, text).unwrap();
+    let f = file.to_str().unwrap();
+    let one = dir.path().join("one");
+    ok(
+        &run(None, &["run", f, "--out", one.to_str().unwrap()]),
+        "one rank",
+    );
+    // A checkpoint holds the resolved scenario, which names the folder's own deposit.csv: its
+    // bytes differ between folders (the resume tests cover the checkpoints).
+    let without_checkpoints = |dir: &Path| {
+        let mut c = contents(dir);
+        c.retain(|name, _| !name.starts_with("checkpoint"));
+        c
+    };
+    let reference = without_checkpoints(&one);
+    for name in ["deposit.csv", "layers.csv", "profiles.csv", "grains.csv"] {
+        assert!(reference.contains_key(name), "{name} missing");
+    }
+    let two = dir.path().join("two");
+    let o = run(Some(2), &["run", f, "--out", two.to_str().unwrap()]);
+    ok(&o, "two ranks");
+    assert_same(&without_checkpoints(&two), &reference, "shaking, 2 ranks");
 }

@@ -202,6 +202,17 @@ impl FluidSlab {
         self.owned.clone()
     }
 
+    /// The slab's own planes as indices into its lattice's z range (halos excluded); the
+    /// whole lattice's plane of local plane k is `planes()[k]`.
+    pub fn owned_planes(&self) -> Range<usize> {
+        self.halo[0]..self.halo[0] + self.owned.len()
+    }
+
+    /// The whole lattice's dimensions.
+    pub fn global_dims(&self) -> Dims {
+        self.global
+    }
+
     /// The whole lattice's z-plane of each of the slab's planes, halos included (a halo
     /// across the periodic seam has the plane it copies).
     pub fn planes(&self) -> &[usize] {
@@ -478,6 +489,9 @@ impl FluidSlab {
             }
         }
         Ok(Some(LatticeSnapshot {
+            // The force of the coming steps, the same on every rank (the base-frame loads of
+            // a shaking run change it between steps).
+            body_force_lu: self.lattice.body_force(),
             steps: self.lattice.steps(),
             swapped: self.lattice.steps() % 2 == 1,
             populations,

@@ -119,43 +119,16 @@ pub fn run_coupled_with(
     if control.resume {
         quicksand_output::atomic::remove_temporaries(out)?;
     }
-    let mut scenario = scenario.clone();
-    absolute_record_path(&mut scenario, base_dir);
-    let mut files = Vec::new();
-    let had_deposit = scenario.deposit.is_some();
-    let deposition = match had_deposit {
-        true => {
-            crate::deposition::deposition_phase(&mut scenario, origin, out, &mut files, &control)?
-        }
-        false => None,
-    };
-    // Whether the grains are the deposit this run prepared (now or before it was resumed).
-    let mut own_deposit = had_deposit;
-    if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
-        let p = base_dir.join(&*file);
-        *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
-        // A run resumed from its folder's resolved scenario.toml reads its own deposit.csv.
-        let own = std::fs::canonicalize(out.join("deposit.csv")).ok();
-        if !had_deposit && own.is_some_and(|o| o.display().to_string() == *file) {
-            own_deposit = true;
-            files.push("deposit.csv".into());
-            if out.join("deposit.json").is_file() {
-                files.push("deposit.json".into());
-            }
-        }
-    }
+    let Prepared {
+        scenario,
+        mut files,
+        deposition,
+        own_deposit,
+    } = prepare(scenario, origin, base_dir, out, &control, true)?;
     let scenario = &scenario;
     let built = scenario.build_coupled(origin, base_dir)?;
     let mut model = built.model;
     let units = built.derived.units;
-    // A resumed run lists the deposition its first part did.
-    let deposition = match deposition {
-        Some(r) => Some(serde_json::to_value(r).expect("plain data serialises")),
-        None if control.resume => std::fs::read(out.join("deposit.json"))
-            .ok()
-            .and_then(|b| serde_json::from_slice(&b).ok()),
-        None => None,
-    };
     let mut job = match &scenario.shaking {
         Some(_) => Some(ShakingRun::new(
             scenario, origin, base_dir, &model, deposition,
@@ -327,6 +300,77 @@ pub(crate) fn write_coupled_inputs(
     files.push("derived.json".to_string());
 
     Ok(())
+}
+
+/// A coupled scenario made ready to build: its deposit prepared, its file names absolute.
+pub(crate) struct Prepared {
+    /// The scenario as resolved (`grains.file` names the deposit's CSV where it had
+    /// `[deposit]`).
+    pub scenario: Scenario,
+    /// The files written so far.
+    pub files: Vec<String>,
+    /// The deposition report (`deposit.json`'s contents), where this run prepared its deposit
+    /// now or before it was resumed.
+    pub deposition: Option<serde_json::Value>,
+    /// Whether the grains are the deposit this run prepared (now or before it was resumed).
+    pub own_deposit: bool,
+}
+
+/// Makes `scenario` ready to build into `out`: prepares its deposit (`[deposit]`;
+/// [`crate::deposition::deposition_phase`]) where `deposit_here`, or else uses the one
+/// already in `out` (on the ranks of a decomposed run but the first, once that has prepared
+/// it), and makes the grain and record files absolute (grain files relative to `base_dir`).
+pub(crate) fn prepare(
+    scenario: &Scenario,
+    origin: &str,
+    base_dir: &Path,
+    out: &Path,
+    control: &RunControl<'_>,
+    deposit_here: bool,
+) -> Result<Prepared, RunError> {
+    let mut scenario = scenario.clone();
+    absolute_record_path(&mut scenario, base_dir);
+    let mut files = Vec::new();
+    let had_deposit = scenario.deposit.is_some();
+    let deposition = match (had_deposit, deposit_here) {
+        (true, true) => {
+            crate::deposition::deposition_phase(&mut scenario, origin, out, &mut files, control)?
+        }
+        (true, false) => {
+            crate::deposition::use_prepared_deposit(&mut scenario, origin, out, &mut files)?;
+            None
+        }
+        (false, _) => None,
+    };
+    // Whether the grains are the deposit this run prepared (now or before it was resumed).
+    let mut own_deposit = had_deposit;
+    if let Some(file) = scenario.grains.as_mut().and_then(|g| g.file.as_mut()) {
+        let p = base_dir.join(&*file);
+        *file = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        // A run resumed from its folder's resolved scenario.toml reads its own deposit.csv.
+        let own = std::fs::canonicalize(out.join("deposit.csv")).ok();
+        if !had_deposit && own.is_some_and(|o| o.display().to_string() == *file) {
+            own_deposit = true;
+            files.push("deposit.csv".into());
+            if out.join("deposit.json").is_file() {
+                files.push("deposit.json".into());
+            }
+        }
+    }
+    // A resumed run lists the deposition its first part did.
+    let deposition = match deposition {
+        Some(r) => Some(serde_json::to_value(r).expect("plain data serialises")),
+        None if control.resume || !deposit_here => std::fs::read(out.join("deposit.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice(&b).ok()),
+        None => None,
+    };
+    Ok(Prepared {
+        scenario,
+        files,
+        deposition,
+        own_deposit,
+    })
 }
 
 fn absolute_record_path(scenario: &mut Scenario, base_dir: &Path) {

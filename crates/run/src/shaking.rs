@@ -18,6 +18,7 @@ use quicksand_sim::CoupledModel;
 use quicksand_soil::column::ColumnNumbers;
 use quicksand_soil::deposit::DepositStats;
 use quicksand_soil::layers::{DissipationStop, Layers, SpectralOptions};
+use quicksand_soil::shaken_model::ShakenModel;
 use quicksand_soil::shaking::{Phase, Schedule, ShakingJob};
 use serde::Serialize;
 
@@ -272,7 +273,10 @@ impl ShakingRun {
 
     /// One coupled step with the base-frame loads; the stop criterion is evaluated at each new
     /// layer record.
-    pub fn step(&mut self, model: &mut CoupledModel) -> Result<Phase, quicksand_soil::SoilError> {
+    pub fn step<M: ShakenModel + ?Sized>(
+        &mut self,
+        model: &mut M,
+    ) -> Result<Phase, quicksand_soil::SoilError> {
         let records = self.job.recorder().samples().len();
         let phase = self.job.step(model)?;
         if self.job.recorder().samples().len() != records {

@@ -24,43 +24,6 @@ const SCENARIO: &str = concat!(
     include_str!("fixtures/small_shaking_column.toml")
 );
 
-fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let e = e.unwrap();
-        let name = e.file_name().into_string().unwrap();
-        let mut bytes = std::fs::read(e.path()).unwrap();
-        let json = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
-        match name.as_str() {
-            "summary.json" => {
-                let mut v = json(&bytes);
-                v["wall_s"] = 0.into();
-                v["mlups"] = 0.into();
-                v["time_breakdown_s"] = 0.into();
-                bytes = serde_json::to_vec_pretty(&v).unwrap();
-            }
-            "deposit.json" => {
-                let mut v = json(&bytes);
-                v["wall_s"] = 0.into();
-                bytes = serde_json::to_vec_pretty(&v).unwrap();
-            }
-            "derived.json" => {
-                let mut v = json(&bytes);
-                v["soil"]["deposition"]["wall_s"] = 0.into();
-                bytes = serde_json::to_vec_pretty(&v).unwrap();
-            }
-            "scenario.toml" => {
-                let root = std::fs::canonicalize(dir).unwrap().display().to_string();
-                let text = String::from_utf8(bytes).unwrap().replace(&root, "<out>");
-                bytes = text.into_bytes();
-            }
-            _ => {}
-        }
-        out.insert(name, bytes);
-    }
-    out
-}
-
 #[test]
 fn a_stopped_and_resumed_shaking_run_writes_the_same_files() {
     let s = Scenario::parse(SCENARIO, "s.toml").unwrap();
@@ -75,13 +38,13 @@ fn a_stopped_and_resumed_shaking_run_writes_the_same_files() {
     .unwrap();
     let shaking = report.shaking.expect("a shaking run reports its summary");
     assert!(shaking.layers.len() >= 2);
-    let expected = contents(straight.path());
+    let expected = common::shaking_folder_contents(straight.path());
     for name in ["deposit.csv", "layers.csv", "profiles.csv", "derived.json"] {
         assert!(expected.contains_key(name), "{name} missing");
     }
     for stop_at in [20u64, 60, 200] {
         let dir = common::stopped_and_resumed(&s, "s.toml", stop_at);
-        let got = contents(dir.path());
+        let got = common::shaking_folder_contents(dir.path());
         common::assert_same_files(&got, &expected, &format!("stopped at {stop_at}"));
     }
 }
@@ -90,7 +53,7 @@ fn a_stopped_and_resumed_shaking_run_writes_the_same_files() {
 fn straight(s: &Scenario) -> BTreeMap<String, Vec<u8>> {
     let dir = tempfile::tempdir().unwrap();
     run_coupled(&s.clone(), "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
-    contents(dir.path())
+    common::shaking_folder_contents(dir.path())
 }
 
 #[test]
@@ -104,7 +67,11 @@ fn a_run_stopped_during_its_deposition_resumes_to_the_same_files() {
     assert!(said[0].contains("during deposition"), "{}", said[0]);
     assert!(said[1].contains("during deposition"), "{}", said[1]);
     assert!(said[2].contains("after step 62"), "{}", said[2]);
-    common::assert_same_files(&contents(dir.path()), &expected, "stopped in deposition");
+    common::assert_same_files(
+        &common::shaking_folder_contents(dir.path()),
+        &expected,
+        "stopped in deposition",
+    );
 }
 
 #[test]
@@ -119,7 +86,7 @@ fn a_run_stopped_after_writing_its_deposit_but_before_removing_the_deposition_ch
         &mut |_, _| {},
     )
     .unwrap();
-    let expected = contents(finished.path());
+    let expected = common::shaking_folder_contents(finished.path());
     // A deposition checkpoint, then deposit.json and deposit.csv as a finished deposition
     // writes them: the state of a run killed just before it removes its checkpoint.
     let dir = tempfile::tempdir().unwrap();
@@ -157,7 +124,7 @@ fn a_run_stopped_after_writing_its_deposit_but_before_removing_the_deposition_ch
     )
     .unwrap();
     common::assert_same_files(
-        &contents(dir.path()),
+        &common::shaking_folder_contents(dir.path()),
         &expected,
         "deposition checkpoint left",
     );
@@ -186,7 +153,7 @@ fn a_deposition_only_run_resumed_prepares_the_deposit_of_the_shaking_run() {
         settling: None,
     };
     let run = run_deposition(&only, "s.toml", dir.path(), control).unwrap();
-    let got = contents(dir.path());
+    let got = common::shaking_folder_contents(dir.path());
     assert!(
         got["deposit.csv"] == expected["deposit.csv"],
         "deposit.csv differs"
@@ -298,11 +265,11 @@ fn a_run_the_criterion_ends_resumes_to_the_same_files() {
     )
     .unwrap();
     let at = report.shaking.unwrap().stop.unwrap().step;
-    let expected = contents(straight.path());
+    let expected = common::shaking_folder_contents(straight.path());
     // Stopped in the dissipation, before the criterion is met.
     let dir = common::stopped_and_resumed(&s, "s.toml", at - 200);
     common::assert_same_files(
-        &contents(dir.path()),
+        &common::shaking_folder_contents(dir.path()),
         &expected,
         "stopped before the criterion",
     );
@@ -311,7 +278,7 @@ fn a_run_the_criterion_ends_resumes_to_the_same_files() {
     at_end.run.checkpoint_every_steps = at;
     let dir = tempfile::tempdir().unwrap();
     run_coupled(&at_end, "s.toml", dir.path(), dir.path(), &mut |_, _| {}).unwrap();
-    let finished = contents(dir.path());
+    let finished = common::shaking_folder_contents(dir.path());
     assert!(finished.contains_key("checkpoint.qsc"));
     let control = RunControl {
         resume: true,
@@ -328,5 +295,9 @@ fn a_run_the_criterion_ends_resumes_to_the_same_files() {
     )
     .unwrap();
     assert_eq!(again.shaking.unwrap().stop.unwrap().step, at);
-    common::assert_same_files(&contents(dir.path()), &finished, "resumed at the end");
+    common::assert_same_files(
+        &common::shaking_folder_contents(dir.path()),
+        &finished,
+        "resumed at the end",
+    );
 }

@@ -162,6 +162,29 @@ impl CoupledSlab {
         }))
     }
 
+    /// Sets the base's acceleration (m/s^2) from the next step on, as
+    /// [`CoupledModel::set_base_acceleration_m_s2`] (every rank alike).
+    pub fn set_base_acceleration_m_s2(&mut self, a: DVec3) {
+        self.base_acceleration_m_s2 = a;
+        let f = fluid_body_force_lu(self.mex.grid().units, self.fluid_body_force_n_m3, a);
+        self.slab.lattice_mut().set_body_force(f);
+    }
+
+    /// Time (s) since the model's start: its fluid steps times the fluid step.
+    pub fn time_s(&self) -> f64 {
+        self.slab.steps() as f64 * self.mex.grid().units.dt_s
+    }
+
+    /// The lattice-grain mapping's geometry and units.
+    pub fn grid(&self) -> &quicksand_coupling::Grid {
+        self.mex.grid()
+    }
+
+    /// The settings the model was built with.
+    pub fn settings(&self) -> &CoupledSettings {
+        &self.settings
+    }
+
     /// The grains (the same on every rank).
     pub fn grains(&self) -> &System {
         &self.grains

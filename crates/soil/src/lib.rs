@@ -21,6 +21,7 @@ pub mod layers;
 pub mod oedometer;
 pub mod poromechanics;
 pub mod scaling;
+pub mod shaken_model;
 pub mod shaking;
 pub mod shear_probe;
 

@@ -10,11 +10,12 @@
 //! io crate's run loop) writes the files.
 
 use glam::DVec3;
-use quicksand_sim::{CoupledModel, FLUID_STEPS_PER_COUPLING};
+use quicksand_sim::FLUID_STEPS_PER_COUPLING;
 use serde::{Deserialize, Serialize};
 
 use crate::excitation::PreparedExcitation;
 use crate::layers::{BaseState, Frame, LayerRecorder, Layers};
+use crate::shaken_model::ShakenModel;
 use crate::SoilError;
 
 /// The phase of a shaking run at a fluid step.
@@ -192,13 +193,15 @@ impl ShakingJob {
 
     /// Takes the record at the model's current step if one is due (the first one at the
     /// shaking start, before any shaking step). Returns whether it recorded.
-    pub fn record_if_due(&mut self, model: &CoupledModel) -> Result<bool, SoilError> {
-        let step = model.lattice().steps();
+    pub fn record_if_due<M: ShakenModel + ?Sized>(&mut self, model: &M) -> Result<bool, SoilError> {
+        let step = model.fluid_steps();
         if !self.record_due(step) || self.recorded_at(model.time_s()) {
             return Ok(false);
         }
         let base = self.base_state(model.time_s());
-        self.recorder.record_model(model, base)?;
+        let states = model.measure(self.recorder.layers())?;
+        self.recorder
+            .record(model.time_s(), model.grains(), states, base)?;
         Ok(true)
     }
 
@@ -212,9 +215,9 @@ impl ShakingJob {
     /// One coupled step: base-frame loads from the excitation at the step's midpoint, the
     /// model's step, and the record if one is due. Errors of the model come back as
     /// [`SoilError::Model`].
-    pub fn step(&mut self, model: &mut CoupledModel) -> Result<Phase, SoilError> {
+    pub fn step<M: ShakenModel + ?Sized>(&mut self, model: &mut M) -> Result<Phase, SoilError> {
         self.record_if_due(model)?;
-        let step = model.lattice().steps();
+        let step = model.fluid_steps();
         let phase = self.schedule.phase_at(step);
         let mid = model.time_s() + 0.5 * FLUID_STEPS_PER_COUPLING as f64 * self.dt_s;
         let a = match phase {

@@ -96,6 +96,46 @@ pub fn folder_contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
+/// Every file of a shaking run's folder; the timings blanked (`wall_s`, `mlups` and
+/// `time_breakdown_s` in summary.json, the deposition's `wall_s` in deposit.json and
+/// derived.json), the folder's own path in scenario.toml replaced by `<out>`.
+pub fn shaking_folder_contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().into_string().unwrap();
+        let mut bytes = std::fs::read(e.path()).unwrap();
+        let json = |b: &[u8]| serde_json::from_slice::<serde_json::Value>(b).unwrap();
+        match name.as_str() {
+            "summary.json" => {
+                let mut v = json(&bytes);
+                v["wall_s"] = 0.into();
+                v["mlups"] = 0.into();
+                v["time_breakdown_s"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "deposit.json" => {
+                let mut v = json(&bytes);
+                v["wall_s"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "derived.json" => {
+                let mut v = json(&bytes);
+                v["soil"]["deposition"]["wall_s"] = 0.into();
+                bytes = serde_json::to_vec_pretty(&v).unwrap();
+            }
+            "scenario.toml" => {
+                let root = std::fs::canonicalize(dir).unwrap().display().to_string();
+                let text = String::from_utf8(bytes).unwrap().replace(&root, "<out>");
+                bytes = text.into_bytes();
+            }
+            _ => {}
+        }
+        out.insert(name, bytes);
+    }
+    out
+}
+
 /// Requires the same file names and, checkpoints aside, the same bytes.
 pub fn assert_same_files(
     got: &BTreeMap<String, Vec<u8>>,

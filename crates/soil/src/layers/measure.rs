@@ -6,11 +6,11 @@ use glam::DVec3;
 use quicksand_coupling::Grid;
 use quicksand_dem::measure::layer_profile;
 use quicksand_dem::{Motion, System};
-use quicksand_lbm::{LatticeD3Q15, Stencil, D3Q15};
-use quicksand_sim::CoupledModel;
-use rayon::prelude::*;
+use quicksand_lbm::LatticeD3Q15;
+use quicksand_sim::{CoupledModel, CoupledSettings};
 use serde::{Deserialize, Serialize};
 
+use super::planes::{whole_lattice_sums, LatticeLayers};
 use super::Layers;
 use crate::SoilError;
 
@@ -69,45 +69,10 @@ pub fn layer_pore_pressure_pa(
     grid: &Grid,
     layers: &Layers,
 ) -> Vec<(f64, usize)> {
-    let dims = lattice.dims();
-    let dx = grid.units.dx_m;
-    let mut sum = vec![0.0; layers.count];
-    let mut planes = vec![0usize; layers.count];
-    let mut cells = vec![0usize; layers.count];
     // Each plane's sum in parallel, in the same order as one thread would take it; the planes
     // are combined in z order, so the result does not depend on the thread count.
-    let per_plane: Vec<Option<(usize, f64, usize)>> = (0..dims.nz)
-        .into_par_iter()
-        .map(|z| {
-            let zc = grid.origin_m.z + (z as f64 + 0.5) * dx;
-            let k = layers.index_of(zc)?;
-            let (mut plane, mut n) = (0.0, 0usize);
-            for y in 0..dims.ny {
-                for x in 0..dims.nx {
-                    let c = dims.index(x, y, z);
-                    if lattice.is_solid(c) {
-                        continue;
-                    }
-                    let rho = lattice.moments(c).density;
-                    plane += grid.units.pressure_pa((rho - 1.0) / 3.0);
-                    n += 1;
-                }
-            }
-            Some((k, plane, n))
-        })
-        .collect();
-    for (k, plane, n) in per_plane.into_iter().flatten() {
-        if n > 0 {
-            sum[k] += plane / n as f64;
-            planes[k] += 1;
-            cells[k] += n;
-        }
-    }
-    sum.iter()
-        .zip(&planes)
-        .zip(&cells)
-        .map(|((s, &m), &n)| (if m > 0 { s / m as f64 } else { 0.0 }, n))
-        .collect()
+    let planes = whole_lattice_sums(lattice, grid, Some(layers), 0);
+    LatticeLayers::combine(&planes, grid, layers.count, 0).pore_pressure
 }
 
 /// The Eulerian layer values of a grain system; `pore_pressure` gives (Pa, fluid cells) per
@@ -159,14 +124,49 @@ pub fn measure_layers(
 /// which then carry their full weight).
 pub fn measure_model(model: &CoupledModel, layers: &Layers) -> Result<Vec<LayerState>, SoilError> {
     let grid = model.coupling().grid();
-    let p = layer_pore_pressure_pa(model.lattice(), grid, layers);
-    let rho_f = if model.settings().buoyancy {
-        grid.units.density_kg_m3
-    } else {
-        0.0
-    };
-    let mut states = measure_layers(model.grains(), layers, Some(&p), rho_f)?;
-    let a = layer_contact_area_ratio(model.lattice(), grid, model.grains(), layers);
+    let bodies = bodies(model.grains());
+    let planes = whole_lattice_sums(model.lattice(), grid, Some(layers), bodies);
+    let lattice = LatticeLayers::combine(&planes, grid, layers.count, bodies);
+    let rho_f = fluid_density_kg_m3(model.settings(), grid);
+    measure_with_lattice(model.grains(), layers, &lattice, rho_f)
+}
+
+/// The density of the fluid whose buoyancy the grains of a coupled model with `settings` on
+/// `grid` carry (kg/m^3): 0 when the model adds no buoyancy to the grains, which then carry
+/// their full weight.
+pub(crate) fn fluid_density_kg_m3(settings: &CoupledSettings, grid: &Grid) -> f64 {
+    match settings.buoyancy {
+        true => grid.units.density_kg_m3,
+        false => 0.0,
+    }
+}
+
+/// The bodies a lattice of the grains of `sys` can hold (one past the largest grain id).
+pub(crate) fn bodies(sys: &System) -> usize {
+    sys.particles()
+        .id
+        .iter()
+        .map(|&i| i as usize + 1)
+        .max()
+        .unwrap_or(0)
+}
+
+/// [`measure_layers`] of the grains `sys` with the lattice's layer values `lattice` (the pore
+/// pressure and the lift of each body, from which the contact-area ratio follows) and the
+/// buoyancy of `fluid_density_kg_m3`.
+pub fn measure_with_lattice(
+    sys: &System,
+    layers: &Layers,
+    lattice: &LatticeLayers,
+    fluid_density_kg_m3: f64,
+) -> Result<Vec<LayerState>, SoilError> {
+    let mut states = measure_layers(
+        sys,
+        layers,
+        Some(&lattice.pore_pressure),
+        fluid_density_kg_m3,
+    )?;
+    let a = contact_area_ratio_from_lift(&lattice.lift_m2, sys, layers);
     for (s, a) in states.iter_mut().zip(a) {
         s.contact_area_ratio = a;
     }
@@ -181,56 +181,11 @@ pub fn measure_model(model: &CoupledModel, layers: &Layers) -> Result<Vec<LayerS
 /// closed set of nodes sum to zero) and not for grains whose covered nodes touch another
 /// body's or a wall, where links are missing. Only the vertical component is returned.
 fn uniform_pressure_lift_m2(lattice: &LatticeD3Q15, grid: &Grid, bodies: usize) -> Vec<f64> {
-    let d = lattice.dims();
-    let owners = lattice.owners();
-    let dx2 = grid.units.dx_m * grid.units.dx_m;
-    let mut lift = vec![0.0; bodies];
-    let wrap = |v: i64, n: usize, periodic: bool| -> Option<usize> {
-        if periodic {
-            Some(v.rem_euclid(n as i64) as usize)
-        } else {
-            (0..n as i64).contains(&v).then_some(v as usize)
-        }
-    };
     // The links of each plane in parallel, as (body, direction) in the order one thread would
     // meet them; the sums are then taken in that order, plane after plane, so the result does
     // not depend on the thread count.
-    let per_plane: Vec<Vec<(u32, u8)>> = (0..d.nz)
-        .into_par_iter()
-        .map(|z| {
-            let mut found = Vec::new();
-            for y in 0..d.ny {
-                for x in 0..d.nx {
-                    if lattice.is_solid(d.index(x, y, z)) {
-                        continue;
-                    }
-                    for i in 1..15 {
-                        let e = D3Q15::E[i];
-                        if e[2] == 0 {
-                            continue;
-                        }
-                        let (Some(xn), Some(yn), Some(zn)) = (
-                            wrap(x as i64 + e[0] as i64, d.nx, grid.periodic[0]),
-                            wrap(y as i64 + e[1] as i64, d.ny, grid.periodic[1]),
-                            wrap(z as i64 + e[2] as i64, d.nz, grid.periodic[2]),
-                        ) else {
-                            continue;
-                        };
-                        let o = owners[d.index(xn, yn, zn)];
-                        if (o as usize) < bodies {
-                            found.push((o, i as u8));
-                        }
-                    }
-                }
-            }
-            found
-        })
-        .collect();
-    for (o, i) in per_plane.iter().flatten() {
-        let i = *i as usize;
-        lift[*o as usize] += 6.0 * D3Q15::W[i] * D3Q15::E[i][2] as f64 * dx2;
-    }
-    lift
+    let planes = whole_lattice_sums(lattice, grid, None, bodies);
+    LatticeLayers::combine(&planes, grid, 0, bodies).lift_m2
 }
 
 /// The contact-area ratio a_c of every layer (-, bottom first; [`LayerState::contact_area_ratio`]):
@@ -252,9 +207,13 @@ pub fn layer_contact_area_ratio(
     sys: &System,
     layers: &Layers,
 ) -> Vec<f64> {
+    let lift = uniform_pressure_lift_m2(lattice, grid, bodies(sys));
+    contact_area_ratio_from_lift(&lift, sys, layers)
+}
+
+/// [`layer_contact_area_ratio`] from the lift of each body `lift_m2` (by grain id; m^2).
+fn contact_area_ratio_from_lift(lift_m2: &[f64], sys: &System, layers: &Layers) -> Vec<f64> {
     let p = sys.particles();
-    let bodies = p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
-    let lift = uniform_pressure_lift_m2(lattice, grid, bodies);
     let b = sys.periodic_box();
     let area = b.length_x_m * b.length_y_m;
     (0..layers.count)
@@ -266,7 +225,7 @@ pub fn layer_contact_area_ratio(
                     continue;
                 }
                 let above = ((p.position_m[i].z - lo) / (hi - lo)).clamp(0.0, 1.0);
-                f += above * lift[p.id[i] as usize];
+                f += above * lift_m2[p.id[i] as usize];
             }
             -f / area
         })
@@ -367,8 +326,7 @@ mod tests {
     use super::*;
     use crate::layers::{test_deposit, D_M};
     use quicksand_dem::{ContactLaw, DemConfig, Material, PairContactLaw, ParticleSpec};
-    use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig};
-    use quicksand_sim::CoupledSettings;
+    use quicksand_lbm::{Collision, Dims, FaceBoundary, LatticeConfig, Stencil, D3Q15};
     use quicksand_units::LatticeUnits;
 
     /// A DEM system of one soft material (E = 1e7 Pa, Poisson 0.3) of density `rho_kg_m3`,

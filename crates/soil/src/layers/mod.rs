@@ -31,6 +31,7 @@ mod dissipation;
 mod geometry;
 mod history;
 mod measure;
+mod planes;
 mod recorder;
 mod spectral;
 mod summary;
@@ -39,10 +40,13 @@ pub use base::{BaseState, Frame};
 pub use dissipation::{Dissipation, DissipationHistory};
 pub use geometry::Layers;
 pub use history::HISTORY_COLUMNS;
+pub(crate) use measure::{bodies, fluid_density_kg_m3};
 pub use measure::{
     buoyant_overburden_pa, layer_buoyant_overburden_pa, layer_contact_area_ratio,
-    layer_pore_pressure_pa, layer_velocity_m_s, measure_layers, measure_model, LayerState,
+    layer_pore_pressure_pa, layer_velocity_m_s, measure_layers, measure_model,
+    measure_with_lattice, LayerState,
 };
+pub use planes::{plane_sums, whole_lattice_sums, LatticeLayers, PlaneSums};
 pub use recorder::{LayerRecorder, LayerSample, Sample};
 pub use spectral::{
     fourier_amplitude, konno_ohmachi_weight, spectral_ratio, SpectralOptions, SpectralRatio,
