@@ -295,10 +295,45 @@ pub fn bench(what: BenchCommand, comm: &dyn quicksand_parallel::Comm) -> Result<
                 .num_threads(threads.unwrap_or_else(rayon::current_num_threads))
                 .build()
                 .context("cannot build the thread pool")?;
-            let work =
-                std::env::temp_dir().join(format!("quicksand-bench-column-{}", std::process::id()));
-            std::fs::create_dir_all(&work)
-                .with_context(|| format!("cannot create {}", work.display()))?;
+            // Rank 0's process id names the folder the deposit is prepared in, which every
+            // rank reads.
+            let mut id = vec![f64::from(std::process::id())];
+            comm.broadcast(0, &mut id)?;
+            let work = std::env::temp_dir().join(format!("quicksand-bench-column-{}", id[0]));
+            if comm.rank() == 0 {
+                std::fs::create_dir_all(&work)
+                    .with_context(|| format!("cannot create {}", work.display()))?;
+            }
+            if comm.size() > 1 {
+                // Each rank's share of the node's cores (`Ranks::share_cores`).
+                let r = quicksand_run::bench::run_column_bench_on_ranks(comm, steps, &work);
+                if comm.rank() == 0 {
+                    let _ = std::fs::remove_dir_all(&work);
+                }
+                if let Some(r) = r? {
+                    println!(
+                        "coupled column {}x{}x{} cells, {} grains, {} ranks x {} threads, {} \
+                         fluid steps shaking on z-slabs: {:.1} MLUPS; rank stepping times \
+                         {:.2?} s (fluid steps {:.2?} s); grains checksum {}",
+                        r.cells[0],
+                        r.cells[1],
+                        r.cells[2],
+                        r.grains,
+                        r.ranks,
+                        r.threads,
+                        r.steps,
+                        r.mlups,
+                        r.rank_s,
+                        r.rank_parts_s.iter().map(|p| p.fluid_s).collect::<Vec<_>>(),
+                        r.grains_checksum
+                    );
+                    if let Some(p) = json {
+                        std::fs::write(&p, serde_json::to_string_pretty(&r)?)
+                            .with_context(|| format!("cannot write {}", p.display()))?;
+                    }
+                }
+                return Ok(ExitCode::SUCCESS);
+            }
             let r =
                 pool.install(|| quicksand_run::bench::run_column_bench(steps, box_cells, &work));
             let _ = std::fs::remove_dir_all(&work);
@@ -309,7 +344,7 @@ pub fn bench(what: BenchCommand, comm: &dyn quicksand_parallel::Comm) -> Result<
                 "coupled column {}x{}x{} cells ({} fluid), {} grains ({:.1} cells per smallest \
                  diameter), {} threads, {} fluid steps shaking, {} DEM sub-steps per 2 fluid \
                  steps: {:.1} MLUPS, empty {}^3 box {:.1} MLUPS ({:.2}x); {:.0} % fluid steps, \
-                 {:.0} % coupling, {:.0} % DEM, {:.0} % shaking job",
+                 {:.0} % coupling, {:.0} % DEM, {:.0} % shaking job; grains checksum {}",
                 r.cells[0],
                 r.cells[1],
                 r.cells[2],
@@ -327,6 +362,7 @@ pub fn bench(what: BenchCommand, comm: &dyn quicksand_parallel::Comm) -> Result<
                 100.0 * p.coupling_s / total,
                 100.0 * p.grains_s / total,
                 100.0 * (total - p.fluid_s - p.coupling_s - p.grains_s).max(0.0) / total,
+                r.grains_checksum,
             );
             if let Some(p) = json {
                 std::fs::write(&p, serde_json::to_string_pretty(&r)?)

@@ -63,7 +63,8 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
 }
 
 /// The run on `ranks` MPI ranks: the slabs `quicksand_parallel::SlabPartition` would cut (by
-/// whole planes, the obstacles' cells counted as fluid), each rank's memory and the halo
+/// whole planes, every plane counted alike: the run weighs them by the kernel's work on the
+/// lattice as built, `quicksand_parallel::fluid::plane_work`), each rank's memory and the halo
 /// traffic per step pair.
 fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::Result<()> {
     use quicksand_scenario::cost::{
@@ -73,10 +74,17 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
     let Some(sc) = r.scenario.as_ref() else {
         return Ok(());
     };
-    if sc.deposit.is_some() || sc.shaking.is_some() || r.element_test.is_some() {
+    if r.element_test.is_some() {
         writeln!(
             out,
-            "  runs on one rank only: the soil job and element tests are not decomposed yet"
+            "  runs on one rank only: element tests are not decomposed yet"
+        )?;
+        return Ok(());
+    }
+    if sc.run.deposition_only() && sc.deposit.is_some() {
+        writeln!(
+            out,
+            "  runs on one rank only: a grains-only deposition is not decomposed"
         )?;
         return Ok(());
     }
@@ -103,16 +111,18 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
     for k in 0..ranks {
         let owned = partition.owned(k);
         let (below, above) = partition.neighbours(k);
-        let halos =
-            partition.halo() * (usize::from(below.is_some()) + usize::from(above.is_some()));
+        let shared = usize::from(below.is_some()) + usize::from(above.is_some());
+        let halos = partition.halo() * shared;
         let stepped = (owned.len() + halos) as u64 * plane;
+        // The seal planes outside the halos are held, not stepped.
+        let held = stepped + (quicksand_parallel::slabs::SEAL_PLANES * shared) as u64 * plane;
         writeln!(
             out,
             "  rank {k:<3} z-planes {:>5}..{:<5} +{halos} halo planes  {} stepped cells, {} of slab",
             owned.start,
             owned.end,
             stepped,
-            bytes_text(stepped * per_cell)
+            bytes_text(held * per_cell)
         )?;
     }
     let halo_bytes = halo as u64 * plane * POPULATION_BYTES_PER_CELL;
@@ -135,6 +145,19 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
             out,
             "  {:<38} every rank holds and steps all of them",
             "grains (replicated)"
+        )?;
+        writeln!(
+            out,
+            "  the run cuts where the kernel's work balances: fluid cells and their links into \
+             grains (three per fluid cell in a deposit at 6 cells per diameter) on the grains \
+             as mapped; this estimate counts every plane alike"
+        )?;
+    }
+    if sc.deposit.is_some() {
+        writeln!(
+            out,
+            "  {:<38} prepared by rank 0 alone, read by the others from the output folder",
+            "deposit"
         )?;
     }
     Ok(())

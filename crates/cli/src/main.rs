@@ -151,21 +151,18 @@ fn main() -> ExitCode {
     if comm.rank() == 0 {
         log::init(verbosity);
     }
-    let on_ranks = matches!(cli.command, Command::Run { .. })
-        || matches!(
-            cli.command,
-            Command::Bench {
-                what: bench::BenchCommand::Coupled {
-                    case: bench::CoupledCase::PackedBed,
-                    ..
-                }
+    let on_ranks = matches!(
+        cli.command,
+        Command::Run { .. }
+            | Command::Bench {
+                what: bench::BenchCommand::Coupled { .. }
             }
-        );
+    );
     if comm.size() > 1 && !on_ranks {
         if comm.rank() == 0 {
             tracing::error!(
-                "only `quicksand run` and `quicksand bench coupled` (the packed bed) run on \
-                 several ranks; start the other commands without mpirun"
+                "only `quicksand run` and `quicksand bench coupled` run on several ranks; start \
+                 the other commands without mpirun"
             );
         }
         return ExitCode::from(check::EXIT_INVALID);

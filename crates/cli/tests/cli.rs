@@ -744,8 +744,23 @@ fn check_estimates_the_slabs_of_a_run_on_several_ranks() {
         "{text}"
     );
     assert!(text.contains("halo traffic per step pair"), "{text}");
+    // The soil job (the embedded default) runs on ranks, its deposit prepared by rank 0; an
+    // element test does not.
     let o = quicksand()
         .args(["check", "--no-calibrate", "--ranks", "2"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("prepared by rank 0") && text.contains("+3 halo planes"),
+        "{text}"
+    );
+    let element = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/cyclic_simple_shear.toml"
+    );
+    let o = quicksand()
+        .args(["check", "--no-calibrate", "--ranks", "2", element])
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&o.stdout).contains("runs on one rank only"));

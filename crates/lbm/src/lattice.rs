@@ -988,15 +988,24 @@ impl<T: Real, S: Stencil<Q>, const Q: usize> Lattice<T, S, Q> {
     /// them.
     pub fn loads_from_row_exchange(&self, entries: &[f64]) -> Vec<BodyLoad> {
         let mut out = vec![BodyLoad::default(); self.bodies.len()];
+        Self::add_row_exchange(entries, &mut out);
+        out
+    }
+
+    /// Adds the row sums `entries` (as [`Lattice::row_exchange`] lists them) to the loads
+    /// `loads`, entry by entry in their order: the loads of the rows before them, added
+    /// further, are those of [`Lattice::loads_from_row_exchange`] over all the rows bit for
+    /// bit, so slabs can pass the running loads from one to the next instead of gathering
+    /// their rows.
+    pub fn add_row_exchange(entries: &[f64], loads: &mut [BodyLoad]) {
         for e in entries.chunks_exact(8) {
-            if let Some(l) = out.get_mut(e[0] as usize) {
+            if let Some(l) = loads.get_mut(e[0] as usize) {
                 for a in 0..3 {
                     l.force_lu[a] += 0.5 * e[1 + a];
                     l.torque_lu[a] += 0.5 * e[4 + a];
                 }
             }
         }
-        out
     }
 
     /// Pre-collision populations of cell `c` at the current time, in natural order, whatever

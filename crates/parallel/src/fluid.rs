@@ -1,9 +1,13 @@
 //! One rank's slab of the fluid lattice.
 //!
 //! A slab is an ordinary [`LatticeD3Q15`] holding the rank's planes and, on each side it
-//! shares with another rank, [`HALO_PLANES`] planes copied from that rank. Its faces are the
-//! whole lattice's, except that a shared side is a no-slip face in the slab's own lattice (any
-//! face would do: what it computes stays in the outermost halo plane).
+//! shares with another rank, [`HALO_PLANES`] planes copied from that rank and outside them a
+//! seal plane of resting obstacle cells ([`crate::slabs::SEAL_PLANES`]), never exchanged. Its
+//! faces are the whole lattice's, except that a shared side is a no-slip face in the slab's
+//! own lattice. The seal keeps that face's general-path cells out of the kernel: the last
+//! halo plane bounces off the seal on the vector path, which is what the face would have done
+//! to it, and what it computes wrongly stays in the halo as before. (With the face's cells on
+//! the general path a 64-plane slab stepped at 0.7 of the rate of a periodic box.)
 //!
 //! **Why this keeps every owned cell exact.** In the AA pattern (`quicksand_lbm::kernel::aa`)
 //! the even step touches only a cell's own slots, and the odd step reads and writes exactly the
@@ -31,6 +35,7 @@
 
 use std::ops::Range;
 
+use quicksand_lbm::body::NO_BODY;
 use quicksand_lbm::guard::{first_unstable, Instability};
 use quicksand_lbm::lattice::pairwise_sum;
 use quicksand_lbm::{
@@ -39,7 +44,7 @@ use quicksand_lbm::{
 };
 
 use crate::comm::Comm;
-use crate::slabs::{SlabPartition, HALO_PLANES};
+use crate::slabs::{SlabPartition, HALO_PLANES, SEAL_PLANES};
 use crate::ParallelError;
 
 const Q: usize = 15;
@@ -61,6 +66,8 @@ pub struct FluidSlab {
     above: Option<usize>,
     send: Vec<f64>,
     recv: Vec<f64>,
+    /// The covering map with the seal planes kept free of bodies.
+    cover: Vec<u32>,
 }
 
 impl FluidSlab {
@@ -84,7 +91,8 @@ impl FluidSlab {
         let owned = partition.owned(rank);
         let (below, above) = partition.neighbours(rank);
         let h = partition.halo();
-        let halo = [below, above].map(|n| if n.is_some() { h } else { 0 });
+        // The exchanged halo planes and, outside them, the seal plane.
+        let halo = [below, above].map(|n| if n.is_some() { h + SEAL_PLANES } else { 0 });
         let nz = owned.len() + halo[0] + halo[1];
         let local = Dims { nz, ..d };
         let mut faces = global.faces;
@@ -110,7 +118,16 @@ impl FluidSlab {
         let mut flags = Vec::with_capacity(plane * nz);
         let mut owners = Vec::with_capacity(plane * nz);
         let (mut exchange_bodies, mut exchange) = (Vec::new(), Vec::new());
-        for &z in &planes {
+        let seal =
+            |k: usize| (halo[0] > 0 && k < SEAL_PLANES) || (halo[1] > 0 && k >= nz - SEAL_PLANES);
+        for (k, &z) in planes.iter().enumerate() {
+            if seal(k) {
+                flags.extend(std::iter::repeat_n(1u8, plane));
+                owners.extend(std::iter::repeat_n(NO_BODY, plane));
+                exchange_bodies.extend(std::iter::repeat_n(Vec::new(), d.ny));
+                exchange.extend(std::iter::repeat_n(Vec::new(), d.ny));
+                continue;
+            }
             flags.extend_from_slice(&global.flags[z * plane..(z + 1) * plane]);
             owners.extend_from_slice(&global.owners[z * plane..(z + 1) * plane]);
             let rows = z * d.ny..(z + 1) * d.ny;
@@ -157,11 +174,12 @@ impl FluidSlab {
             above,
             send: Vec::with_capacity(n),
             recv: vec![0.0; n],
+            cover: Vec::new(),
         })
     }
 
-    /// The cut of the lattice `global` into `ranks` slabs balanced by fluid cells, periodic in
-    /// z where the lattice is.
+    /// The cut of the lattice `global` into `ranks` slabs balanced by the kernel's work on
+    /// each plane ([`plane_work`]), periodic in z where the lattice is.
     pub fn partition(
         global: &LatticeSnapshot<f64>,
         ranks: usize,
@@ -176,12 +194,7 @@ impl FluidSlab {
         ranks: usize,
         halo: usize,
     ) -> Result<SlabPartition, ParallelError> {
-        let plane = global.dims.nx * global.dims.ny;
-        let weight: Vec<usize> = global
-            .flags
-            .chunks(plane)
-            .map(|p| p.iter().filter(|&&f| f == 0).count())
-            .collect();
+        let weight = plane_work(global);
         let periodic = matches!(global.faces[4], FaceBoundary::Periodic);
         SlabPartition::balanced_with_halo(&weight, ranks, periodic, halo)
     }
@@ -282,7 +295,7 @@ impl FluidSlab {
         }
         comm.shift(self.above, &self.send, self.below, &mut self.recv)?;
         if self.below.is_some() {
-            self.lattice.copy_planes_in(0, &self.recv)?;
+            self.lattice.copy_planes_in(SEAL_PLANES, &self.recv)?;
         }
         // Downwards: the bottom owned planes to the rank below, the halo above from above.
         self.send.clear();
@@ -338,21 +351,61 @@ impl FluidSlab {
     }
 
     /// The bodies' mean force and torque per step over the last step pair (lattice units), as
-    /// `Lattice::body_loads` of the undivided lattice gives them, on every rank: each rank's
-    /// owned rows' sums gathered in the whole lattice's row order and added in that order.
-    /// Collective.
+    /// `Lattice::body_loads` of the undivided lattice gives them, on every rank. The ranks own
+    /// consecutive rows in rank order, so the loads are summed along the ranks: each rank adds
+    /// its owned rows' sums, in row order, to the running loads it receives from the rank
+    /// below and passes them on (`Lattice::add_row_exchange`), and the last rank sends the
+    /// result to all: the undivided lattice's additions in its order, with 6 values per body
+    /// travelling instead of every row's sums (about 1.6 MB per step pair for the default
+    /// column on two ranks). Collective.
     pub fn body_loads(&self, comm: &dyn Comm) -> Result<Vec<BodyLoad>, ParallelError> {
         let ny = self.global.ny;
         let first = self.halo[0] * ny;
         let mut mine = Vec::new();
         self.lattice
             .row_exchange(first..first + self.owned.len() * ny, &mut mine);
-        let mut all = comm
-            .gather(0, &mine)?
-            .map(|parts| parts.concat())
-            .unwrap_or_default();
-        comm.broadcast(0, &mut all)?;
-        Ok(self.lattice.loads_from_row_exchange(&all))
+        let bodies = self.lattice.body_motion().len();
+        let mut loads = vec![BodyLoad::default(); bodies];
+        let (rank, size) = (comm.rank(), comm.size());
+        let flat = |loads: &[BodyLoad]| -> Vec<f64> {
+            loads
+                .iter()
+                .flat_map(|l| l.force_lu.into_iter().chain(l.torque_lu))
+                .collect()
+        };
+        let unflat = |v: &[f64], loads: &mut [BodyLoad]| {
+            for (l, c) in loads.iter_mut().zip(v.chunks_exact(6)) {
+                l.force_lu = [c[0], c[1], c[2]];
+                l.torque_lu = [c[3], c[4], c[5]];
+            }
+        };
+        let mut recv = vec![0.0; 6 * bodies];
+        for stage in 0..size {
+            if stage == rank {
+                LatticeD3Q15::add_row_exchange(&mine, &mut loads);
+            }
+            if stage + 1 < size {
+                let dest = (stage == rank).then_some(rank + 1);
+                let source = (stage + 1 == rank).then_some(stage);
+                let send = if dest.is_some() {
+                    flat(&loads)
+                } else {
+                    Vec::new()
+                };
+                comm.shift(dest, &send, source, &mut recv)?;
+                if source.is_some() {
+                    unflat(&recv, &mut loads);
+                }
+            }
+        }
+        let mut all = if rank + 1 == size {
+            flat(&loads)
+        } else {
+            Vec::new()
+        };
+        comm.broadcast(size - 1, &mut all)?;
+        unflat(&all, &mut loads);
+        Ok(loads)
     }
 
     /// `Lattice::cover_cells_with` of the undivided lattice, slab by slab: `cover` is the
@@ -371,9 +424,19 @@ impl FluidSlab {
         let plane = self.global.nx * self.global.ny;
         let first = self.halo[0] * plane;
         let owned = first..first + self.owned.len() * plane;
+        // The seal planes stay resting obstacles, whatever reaches into them.
+        self.cover.clear();
+        self.cover.extend_from_slice(cover);
+        let nz = self.planes.len();
+        if self.halo[0] > 0 {
+            self.cover[..SEAL_PLANES * plane].fill(NO_BODY);
+        }
+        if self.halo[1] > 0 && self.cover.len() == nz * plane {
+            self.cover[(nz - SEAL_PLANES) * plane..].fill(NO_BODY);
+        }
         let mut terms = Vec::new();
         self.lattice
-            .cover_cells_local(cover, owned.clone(), &mut terms)?;
+            .cover_cells_local(&self.cover, owned.clone(), &mut terms)?;
         let all_terms = self.all_gather(comm, &terms)?;
         let ny = self.global.ny;
         let rows = self.halo[0] * ny..(self.halo[0] + self.owned.len()) * ny;
@@ -503,4 +566,72 @@ impl FluidSlab {
             ..template.clone()
         }))
     }
+}
+
+/// Cost of the kernel's work items relative to a fluid cell on the vector path, in tenths:
+/// (fluid cell, link into a moving body, link into a resting obstacle, cell on the general
+/// path). Measured on this project's machine (2 cores, AVX-512, one thread, 2026-12-22): a
+/// vector cell about 10-13 ns (`bench lbm`, one thread); a body link about 16 ns (the default
+/// soil column's fluid steps, 4.3 ms a step for 60,600 fluid cells and 184,000 body links
+/// once the cells and the general cells are taken out); a general-path cell about 0.2 us
+/// (a 64 x 64 x 66 box with no-slip z faces against the periodic 64^3 one, 52 against 75
+/// MLUPS: 1.7 ms a step for its 8,192 face cells). An obstacle link is two scalar copies
+/// around the vector path, taken as half a cell (not measured).
+const WORK_TENTHS: [usize; 4] = [10, 16, 5, 150];
+
+/// The kernel's work on each z-plane of the lattice `global`, in tenths of a vector-path
+/// fluid cell ([`WORK_TENTHS`]): its fluid cells, their links into moving bodies and into
+/// resting obstacles, and the fluid cells with a link through a non-periodic face (the
+/// general path). In a soil deposit at 6 cells per grain diameter the body links are three
+/// per fluid cell and outweigh the cells: a cut balanced by fluid cells alone gave the
+/// default column's lower rank, which holds most of the deposit, 63 % of the work.
+pub fn plane_work(global: &LatticeSnapshot<f64>) -> Vec<usize> {
+    use quicksand_lbm::{Stencil, D3Q15};
+    let d = global.dims;
+    let periodic = [0, 1, 2].map(|a| matches!(global.faces[2 * a], FaceBoundary::Periodic));
+    let step = |v: usize, e: i32, n: usize, p: bool| -> Option<usize> {
+        let w = v as i64 + i64::from(e);
+        if (0..n as i64).contains(&w) {
+            Some(w as usize)
+        } else {
+            p.then(|| w.rem_euclid(n as i64) as usize)
+        }
+    };
+    (0..d.nz)
+        .map(|z| {
+            let mut work = 0;
+            for y in 0..d.ny {
+                for x in 0..d.nx {
+                    if global.flags[d.index(x, y, z)] != 0 {
+                        continue;
+                    }
+                    let (mut body, mut obstacle, mut face) = (0, 0, false);
+                    for e in D3Q15::E.iter().skip(1) {
+                        let n = (
+                            step(x, e[0], d.nx, periodic[0]),
+                            step(y, e[1], d.ny, periodic[1]),
+                            step(z, e[2], d.nz, periodic[2]),
+                        );
+                        let (Some(xn), Some(yn), Some(zn)) = n else {
+                            face = true;
+                            continue;
+                        };
+                        let c = d.index(xn, yn, zn);
+                        if global.flags[c] != 0 {
+                            match global.owners[c] {
+                                NO_BODY => obstacle += 1,
+                                _ => body += 1,
+                            }
+                        }
+                    }
+                    work += match face {
+                        true => WORK_TENTHS[3],
+                        false => WORK_TENTHS[0],
+                    } + body * WORK_TENTHS[1]
+                        + obstacle * WORK_TENTHS[2];
+                }
+            }
+            work
+        })
+        .collect()
 }

@@ -22,6 +22,12 @@ pub const HALO_PLANES: usize = 2;
 /// plane is wrong too, and one more plane keeps every owned plane exact.
 pub const MOVING_BODY_HALO_PLANES: usize = 3;
 
+/// Resting-obstacle planes outside the halo planes on each shared side of a slab (not
+/// exchanged): the slab's lattice ends in solid cells there, so its last fluid plane takes the
+/// kernel's vector path with obstacle links instead of the general path of cells with links
+/// through a face, which costs about 15 times a vector cell (`crate::fluid`).
+pub const SEAL_PLANES: usize = 1;
+
 /// Which z-planes each rank owns.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SlabPartition {

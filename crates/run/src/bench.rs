@@ -8,7 +8,9 @@
 //! phase untimed and times `steps` fluid steps of shaking, with everything a run's step does
 //! (mapping, both fluid steps with their grain links, loads, DEM sub-steps, the layer records of
 //! the job), and no output files. The empty box is `quicksand bench lbm`'s case (D3Q15, f64, the
-//! scenario's collision operator) at `box_cells`^3.
+//! scenario's collision operator) at `box_cells`^3. On several ranks
+//! ([`run_column_bench_on_ranks`]) the column's lattice is cut into z-slabs and the grains
+//! replicated, as `mpirun -np N quicksand run` of the main job does.
 
 use std::path::Path;
 use std::time::Instant;
@@ -19,8 +21,14 @@ use quicksand_sim::StepTimes;
 use quicksand_soil::shaking::Phase;
 use serde::Serialize;
 
+use quicksand_parallel::Comm;
+use quicksand_sim::CoupledSlab;
+use quicksand_soil::shaken_model::SlabOnRanks;
+
 use crate::control::RunControl;
+use crate::coupled::prepare;
 use crate::deposition::deposition_phase;
+use crate::fluid_ranks::agree;
 use crate::shaking::ShakingRun;
 use crate::RunError;
 
@@ -57,6 +65,36 @@ pub struct ColumnBenchReport {
     pub empty_box_cells: usize,
     /// `mlups / empty_box_mlups` (issue 20's target: at least 0.5).
     pub ratio: f64,
+    /// Checksum of the grains' final positions and velocities
+    /// (`quicksand_sim::bench::grains_checksum`), which the benchmark on several ranks
+    /// ([`run_column_bench_on_ranks`]) prints too.
+    pub grains_checksum: String,
+}
+
+/// What `mpirun -np N quicksand bench coupled --case column` reports (rank 0).
+#[derive(Debug, Clone, Serialize)]
+pub struct ColumnRanksBenchReport {
+    /// Always `"coupled_column_ranks"`.
+    pub kind: &'static str,
+    /// Ranks.
+    pub ranks: usize,
+    /// Worker threads per rank.
+    pub threads: usize,
+    /// Lattice extent of the column.
+    pub cells: [usize; 3],
+    /// Grains.
+    pub grains: usize,
+    /// Fluid steps timed (shaking).
+    pub steps: u64,
+    /// The column's coupled step on the slabs: million cell updates per second over all its
+    /// cells, by the slowest rank's time.
+    pub mlups: f64,
+    /// Each rank's wall time of the timed steps (s), in rank order.
+    pub rank_s: Vec<f64>,
+    /// Each rank's time in the parts of the coupled step during the timed steps (s).
+    pub rank_parts_s: Vec<StepTimes>,
+    /// As [`ColumnBenchReport::grains_checksum`].
+    pub grains_checksum: String,
 }
 
 /// Prepares the default column in `work_dir` (which must exist; the deposition writes its
@@ -126,5 +164,103 @@ pub fn run_column_bench(
         empty_box_mlups: empty.mlups,
         empty_box_cells: box_cells,
         ratio: mlups / empty.mlups,
+        grains_checksum: quicksand_sim::bench::grains_checksum(model.grains()),
     })
+}
+
+/// [`run_column_bench`] on the ranks of `comm`, without the empty box: rank 0 prepares the
+/// deposit in `work_dir` (which every rank must see), every rank builds the column and takes
+/// its slab (`quicksand_sim::CoupledSlab`, the grains replicated), the rest phase runs untimed
+/// on the slabs and `steps` fluid steps of shaking are timed. The report on rank 0, `None`
+/// elsewhere. Collective.
+pub fn run_column_bench_on_ranks(
+    comm: &dyn Comm,
+    steps: u64,
+    work_dir: &Path,
+) -> Result<Option<ColumnRanksBenchReport>, RunError> {
+    let origin = "<embedded default>";
+    let scenario = Scenario::parse(DEFAULT_SCENARIO, origin)?;
+    let control = RunControl {
+        resume: false,
+        stop: None,
+        settling: None,
+    };
+    let prepared = match comm.rank() == 0 {
+        true => Ok(agree(
+            comm,
+            prepare(&scenario, origin, work_dir, work_dir, &control, true),
+        )?),
+        false => {
+            agree(comm, Ok(()))?;
+            prepare(&scenario, origin, work_dir, work_dir, &control, false)
+        }
+    };
+    let setup = (|| {
+        let p = prepared?;
+        let built = p.scenario.build_coupled(origin, work_dir)?;
+        let job = ShakingRun::new(&p.scenario, origin, work_dir, &built.model, p.deposition)?;
+        let part = CoupledSlab::new(&built.model, comm.size(), comm.rank()).map_err(|e| {
+            RunError::Coupled {
+                origin: origin.to_string(),
+                step: 0,
+                source: Box::new(e),
+            }
+        })?;
+        let dims = built.model.lattice().dims();
+        Ok((job, part, [dims.nx, dims.ny, dims.nz]))
+    })();
+    let (mut job, mut part, cells) = agree(comm, setup)?;
+    let soil = |source| RunError::Soil {
+        origin: origin.to_string(),
+        context: "bench: ".into(),
+        source: Box::new(source),
+    };
+    let mut shaken = SlabOnRanks {
+        part: &mut part,
+        comm,
+    };
+    while job.step(&mut shaken).map_err(soil)? == Phase::Rest {}
+    let pairs = steps.div_ceil(2).max(1);
+    let before = shaken.part.step_times();
+    let t0 = Instant::now();
+    for _ in 0..pairs {
+        job.step(&mut shaken).map_err(soil)?;
+    }
+    let mine = t0.elapsed().as_secs_f64();
+    let after = shaken.part.step_times();
+    let parts = [
+        mine,
+        after.fluid_s - before.fluid_s,
+        after.coupling_s - before.coupling_s,
+        after.grains_s - before.grains_s,
+    ];
+    let gathered = comm.gather(0, &parts).map_err(|e| RunError::Parallel {
+        origin: origin.to_string(),
+        source: e.into(),
+    })?;
+    Ok(gathered.map(|all| {
+        let rank_s: Vec<f64> = all.iter().map(|p| p[0]).collect();
+        let slowest = rank_s.iter().copied().fold(0.0, f64::max);
+        ColumnRanksBenchReport {
+            kind: "coupled_column_ranks",
+            ranks: comm.size(),
+            threads: rayon::current_num_threads(),
+            cells,
+            grains: part.grains().particles().len(),
+            steps: 2 * pairs,
+            mlups: cells.iter().product::<usize>() as f64 * (2 * pairs) as f64
+                / slowest.max(f64::MIN_POSITIVE)
+                / 1e6,
+            rank_s,
+            rank_parts_s: all
+                .iter()
+                .map(|p| StepTimes {
+                    fluid_s: p[1],
+                    coupling_s: p[2],
+                    grains_s: p[3],
+                })
+                .collect(),
+            grains_checksum: quicksand_sim::bench::grains_checksum(part.grains()),
+        }
+    }))
 }
