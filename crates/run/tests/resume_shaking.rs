@@ -6,7 +6,6 @@
 //! "deposition"`) resumed from its checkpoint prepares the same deposit.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use quicksand_run::coupled::run_coupled;
 use quicksand_run::deposition::run_deposition;
