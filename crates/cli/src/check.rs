@@ -71,9 +71,6 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
         bytes_text, FLAG_BYTES_PER_CELL, POPULATION_BYTES_PER_CELL, VTK_TRANSIENT_BYTES_PER_CELL,
     };
     writeln!(out, "on {ranks} ranks (z-slabs, docs/parallel.md)")?;
-    let Some(sc) = r.scenario.as_ref() else {
-        return Ok(());
-    };
     if r.element_test.is_some() {
         writeln!(
             out,
@@ -81,6 +78,9 @@ fn print_ranks(out: &mut dyn Write, r: &CheckReport, ranks: usize) -> std::io::R
         )?;
         return Ok(());
     }
+    let Some(sc) = r.scenario.as_ref() else {
+        return Ok(());
+    };
     if sc.run.deposition_only() && sc.deposit.is_some() {
         writeln!(
             out,
