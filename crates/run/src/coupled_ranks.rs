@@ -244,6 +244,14 @@ pub fn run_coupled_on_ranks(
                 shaking,
                 files,
             };
+            let b = &report.time_breakdown_s;
+            tracing::info!(
+                "time on rank 0: fluid {:.1} s, coupling {:.1} s, grains {:.1} s, output {:.1} s",
+                b.fluid_s,
+                b.coupling_s,
+                b.grains_s,
+                b.output_s
+            );
             let json = serde_json::to_string_pretty(&report).expect("plain data serialises");
             quicksand_output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
             Ok(Some(report))
