@@ -68,6 +68,8 @@ pub struct FluidSlab {
     recv: Vec<f64>,
     /// The covering map with the seal planes kept free of bodies.
     cover: Vec<u32>,
+    /// Wall-clock time spent in halo exchanges (s), waiting for the neighbours included.
+    exchange_s: f64,
 }
 
 impl FluidSlab {
@@ -175,6 +177,7 @@ impl FluidSlab {
             send: Vec::with_capacity(n),
             recv: vec![0.0; n],
             cover: Vec::new(),
+            exchange_s: 0.0,
         })
     }
 
@@ -238,6 +241,12 @@ impl FluidSlab {
         self.fluid_total
     }
 
+    /// Wall-clock time this rank spent in halo exchanges so far (s): the copies out and in
+    /// and the messages, waiting for a slower neighbour included.
+    pub fn exchange_s(&self) -> f64 {
+        self.exchange_s
+    }
+
     /// Time steps taken.
     pub fn steps(&self) -> u64 {
         self.lattice.steps()
@@ -279,7 +288,9 @@ impl FluidSlab {
     pub fn step(&mut self, comm: &dyn Comm) -> Result<(), ParallelError> {
         self.lattice.step();
         if self.lattice.steps() % 2 == 0 {
+            let t = std::time::Instant::now();
             self.exchange_halos(comm)?;
+            self.exchange_s += t.elapsed().as_secs_f64();
         }
         Ok(())
     }

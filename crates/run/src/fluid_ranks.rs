@@ -157,19 +157,21 @@ pub(crate) fn log_balance(
         slab.owned_fluid_cells() as f64,
         slab.lattice().dims().nz as f64,
         stepping_s,
+        slab.exchange_s(),
     ];
     if let Some(all) = comm.gather(0, &mine)? {
         let slowest = all.iter().map(|r| r[4]).fold(0.0, f64::max);
         for (r, v) in all.iter().enumerate() {
             tracing::info!(
-                "rank {r}: z-planes {}..{} ({} with halos), {} fluid cells, stepping {:.2} s \
-                 ({:.0} % of the slowest)",
+                "rank {r}: z-planes {}..{} ({} with halo and seal planes), {} fluid cells, \
+                 stepping {:.2} s ({:.0} % of the slowest), of it halo exchanges {:.2} s",
                 v[0],
                 v[1],
                 v[3],
                 v[2],
                 v[4],
-                100.0 * v[4] / slowest.max(1e-300)
+                100.0 * v[4] / slowest.max(1e-300),
+                v[5]
             );
         }
     }
