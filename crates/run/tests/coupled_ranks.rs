@@ -8,8 +8,8 @@ mod common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use quicksand_parallel::{Comm, LocalRanks};
-use quicksand_run::coupled::run_coupled;
+use quicksand_parallel::LocalRanks;
+use quicksand_run::coupled::{run_coupled, CoupledReport};
 use quicksand_run::coupled_ranks::run_coupled_on_ranks;
 use quicksand_run::{RunControl, RunError};
 use quicksand_scenario::Scenario;
@@ -20,13 +20,16 @@ fn scenario() -> Scenario {
     Scenario::parse(SCENARIO, "c.toml").unwrap()
 }
 
+/// Runs `s` (named `origin`) on `ranks` in-process ranks into `dir`, stopped (as by SIGINT) once
+/// `stop_after` fluid steps are done; each rank's result, in rank order.
 fn on_ranks(
+    s: &Scenario,
+    origin: &str,
     ranks: usize,
     dir: &std::path::Path,
     resume: bool,
     stop_after: Option<u64>,
-) -> Vec<Result<bool, RunError>> {
-    let s = scenario();
+) -> Vec<Result<Option<CoupledReport>, RunError>> {
     let stop = AtomicBool::new(false);
     LocalRanks::run(ranks, |comm| {
         let control = RunControl {
@@ -35,12 +38,11 @@ fn on_ranks(
             settling: None,
         };
         let mut progress = |done: u64, _: u64| {
-            if Some(done) == stop_after {
+            if stop_after.is_some_and(|n| done >= n) {
                 stop.store(true, Ordering::Relaxed);
             }
         };
-        run_coupled_on_ranks(comm, &s, "c.toml", dir, dir, &mut progress, control)
-            .map(|r| r.is_some() == (comm.rank() == 0))
+        run_coupled_on_ranks(comm, s, origin, dir, dir, &mut progress, control)
     })
 }
 
@@ -74,8 +76,11 @@ fn a_coupled_run_on_two_and_three_ranks_writes_the_files_of_the_run_on_one() {
     assert!(reference.contains_key("checkpoint.qsc") && reference.contains_key("grains.csv"));
     for ranks in [2, 3] {
         let dir = tempfile::tempdir().unwrap();
-        for r in on_ranks(ranks, dir.path(), false, None) {
-            assert!(r.unwrap(), "only rank 0 reports");
+        for (rank, r) in on_ranks(&scenario(), "c.toml", ranks, dir.path(), false, None)
+            .into_iter()
+            .enumerate()
+        {
+            assert_eq!(r.unwrap().is_some(), rank == 0, "only rank 0 reports");
         }
         assert_same(
             &common::folder_contents(dir.path()),
@@ -99,13 +104,13 @@ fn a_coupled_run_stopped_on_three_ranks_resumes_on_two_and_on_one() {
     let reference = common::folder_contents(one.path());
     for resume_on in [2, 1] {
         let dir = tempfile::tempdir().unwrap();
-        for r in on_ranks(3, dir.path(), false, Some(14)) {
+        for r in on_ranks(&scenario(), "c.toml", 3, dir.path(), false, Some(14)) {
             match r {
                 Err(RunError::Interrupted { step, .. }) => assert_eq!(step, 16),
                 other => panic!("expected the interruption, got {other:?}"),
             }
         }
-        for r in on_ranks(resume_on, dir.path(), true, None) {
+        for r in on_ranks(&scenario(), "c.toml", resume_on, dir.path(), true, None) {
             r.unwrap();
         }
         assert_same(
@@ -128,30 +133,6 @@ fn shaking_column() -> Scenario {
     s
 }
 
-/// [`on_ranks`] for `s`, stopped (as by SIGINT) once `stop_after` fluid steps are done.
-fn soil_on_ranks(
-    s: &Scenario,
-    ranks: usize,
-    dir: &std::path::Path,
-    resume: bool,
-    stop_after: Option<u64>,
-) -> Vec<Result<Option<quicksand_run::coupled::CoupledReport>, RunError>> {
-    let stop = AtomicBool::new(false);
-    LocalRanks::run(ranks, |comm| {
-        let control = RunControl {
-            resume,
-            stop: Some(&stop),
-            settling: None,
-        };
-        let mut progress = |done: u64, _: u64| {
-            if stop_after.is_some_and(|n| done >= n) {
-                stop.store(true, Ordering::Relaxed);
-            }
-        };
-        run_coupled_on_ranks(comm, s, "s.toml", dir, dir, &mut progress, control)
-    })
-}
-
 #[test]
 fn a_shaking_run_on_two_and_three_ranks_writes_the_files_of_the_run_on_one_and_stops_alike() {
     let s = shaking_column();
@@ -170,7 +151,7 @@ fn a_shaking_run_on_two_and_three_ranks_writes_the_files_of_the_run_on_one_and_s
     }
     for ranks in [2, 3] {
         let dir = tempfile::tempdir().unwrap();
-        let reports = soil_on_ranks(&s, ranks, dir.path(), false, None);
+        let reports = on_ranks(&s, "s.toml", ranks, dir.path(), false, None);
         for (rank, r) in reports.into_iter().enumerate() {
             let r = r.unwrap();
             assert_eq!(r.is_some(), rank == 0, "only rank 0 reports");
@@ -195,7 +176,7 @@ fn a_shaking_run_stopped_on_two_ranks_resumes_on_three_and_on_one() {
     for resume_on in [3, 1] {
         let dir = tempfile::tempdir().unwrap();
         // In the shaking (the rest is 42 steps, the shaking 126).
-        for r in soil_on_ranks(&s, 2, dir.path(), false, Some(120)) {
+        for r in on_ranks(&s, "s.toml", 2, dir.path(), false, Some(120)) {
             match r {
                 Err(RunError::Interrupted { step, .. }) => assert_eq!(step, 122),
                 other => panic!("expected the interruption, got {other:?}"),
@@ -219,7 +200,7 @@ fn a_shaking_run_stopped_on_two_ranks_resumes_on_three_and_on_one() {
                 .unwrap();
             }
             n => {
-                for r in soil_on_ranks(&s, n, dir.path(), true, None) {
+                for r in on_ranks(&s, "s.toml", n, dir.path(), true, None) {
                     r.unwrap();
                 }
             }

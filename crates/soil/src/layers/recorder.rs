@@ -4,10 +4,9 @@
 //! settlement; its time filtering and the layer accelerations.
 
 use quicksand_dem::{Motion, System};
-use quicksand_sim::CoupledModel;
 use serde::{Deserialize, Serialize};
 
-use super::{measure_model, BaseState, Frame, LayerState, Layers};
+use super::{BaseState, Frame, LayerState, Layers};
 use crate::SoilError;
 
 /// One layer in one record, with the derived quantities.
@@ -94,12 +93,6 @@ impl LayerRecorder {
     /// The records.
     pub fn samples(&self) -> &[Sample] {
         &self.samples
-    }
-
-    /// Records a coupled model (time from the model).
-    pub fn record_model(&mut self, model: &CoupledModel, base: BaseState) -> Result<(), SoilError> {
-        let states = measure_model(model, &self.layers)?;
-        self.record(model.time_s(), model.grains(), states, base)
     }
 
     /// Records the layer `states` (from [`measure_layers`](super::measure_layers)) of `sys` at
